@@ -1,0 +1,13 @@
+//! claymd: particle-scale molecular dynamics of clay platelets.
+//!
+//! Rigid ellipsoids interacting through Gay-Berne-type pair potentials, integrated with
+//! rigid-body velocity Verlet in LAMMPS `units micro` (µm, pg, µs). See the README and
+//! `docs/` for the user guide, and the physics specification for the equations.
+
+pub mod error;
+pub mod math;
+pub mod neighbor;
+pub mod system;
+pub mod units;
+
+pub use error::{Error, Result};
