@@ -1,0 +1,216 @@
+//! Gay-Berne pair physics: LAMMPS test vectors, forces = −∇U, Newton's third law, angular
+//! momentum balance, rotational invariance and the sphere (Lennard-Jones) limit.
+
+use claymd::interaction::gay_berne::{GayBerne, GbPairCoeff, GbType};
+use claymd::interaction::{PairInteraction, PairTerms};
+use claymd::math::{DVec3, Quat};
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::collections::HashMap;
+
+fn data(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lammps").join(name)
+}
+
+fn gb_one_type(gamma: f64, upsilon: f64, mu: f64, cut: f64, eps: f64, sigma: f64, radii: DVec3, wells: DVec3) -> GayBerne {
+    GayBerne::new(gamma, upsilon, mu, cut, &[GbType { radii, wells }], vec![GbPairCoeff { epsilon: eps, sigma }]).unwrap()
+}
+
+fn eval(gb: &GayBerne, qi: Quat, qj: Quat, r: DVec3) -> PairTerms {
+    let si = gb.site(0, qi);
+    let sj = gb.site(0, qj);
+    gb.evaluate(0, 0, &si, &sj, r)
+}
+
+fn v3(row: &HashMap<String, f64>, a: &str, b: &str, c: &str) -> DVec3 {
+    DVec3::new(row[a], row[b], row[c])
+}
+
+#[test]
+fn energies_forces_torques_match_lammps_test_vectors() {
+    let mut rdr = csv::Reader::from_path(data("gayberne_pairs.csv")).unwrap();
+    let headers = rdr.headers().unwrap().clone();
+    let mut n = 0;
+    let mut worst = 0.0f64;
+    for rec in rdr.records() {
+        let rec = rec.unwrap();
+        let row: HashMap<String, f64> =
+            headers.iter().zip(rec.iter()).filter_map(|(h, v)| v.parse::<f64>().ok().map(|x| (h.to_string(), x))).collect();
+        let label = format!("{} / {}", &rec[0], &rec[1]);
+        let radii = 0.5 * v3(&row, "diam_a", "diam_b", "diam_c");
+        let gb = gb_one_type(
+            row["gamma"],
+            row["upsilon"],
+            row["mu"],
+            row["cutoff"],
+            row["epsilon"],
+            row["sigma"],
+            radii,
+            v3(&row, "eps_a", "eps_b", "eps_c"),
+        );
+        let qi = Quat::new(row["qwi"], row["qxi"], row["qyi"], row["qzi"]);
+        let qj = Quat::new(row["qwj"], row["qxj"], row["qyj"], row["qzj"]);
+        let r = v3(&row, "xj", "yj", "zj") - v3(&row, "xi", "yi", "zi");
+        let t = eval(&gb, qi, qj, r);
+        let fi = v3(&row, "fxi", "fyi", "fzi");
+        let fj = v3(&row, "fxj", "fyj", "fzj");
+        let ti = v3(&row, "txi", "tyi", "tzi");
+        let tj = v3(&row, "txj", "tyj", "tzj");
+        // relative to the pair's largest force or torque magnitude
+        let scale = fi.length().max(ti.length()).max(tj.length());
+        let rel_e = (t.energy - row["energy"]).abs() / row["energy"].abs();
+        let rel = [(t.force_i - fi).length(), (-t.force_i - fj).length(), (t.torque_i - ti).length(), (t.torque_j - tj).length()]
+            .into_iter()
+            .fold(0.0f64, f64::max)
+            / scale;
+        assert!(rel_e <= 1e-9, "{label}: energy {} vs LAMMPS {} (rel {rel_e:e})", t.energy, row["energy"]);
+        assert!(rel <= 1e-9, "{label}: force/torque rel error {rel:e}\n  F {:?} vs {fi:?}\n  Ti {:?} vs {ti:?}\n  Tj {:?} vs {tj:?}", t.force_i, t.torque_i, t.torque_j);
+        worst = worst.max(rel).max(rel_e);
+        n += 1;
+    }
+    assert_eq!(n, 78, "all 78 LAMMPS pairs compared");
+    eprintln!("worst relative deviation from LAMMPS over 78 pairs: {worst:e}");
+}
+
+fn random_quat(rng: &mut Xoshiro256PlusPlus) -> Quat {
+    Quat::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
+}
+
+/// A random pair at a gap where the potential is smooth and sizeable.
+fn random_pair(gb: &GayBerne, rng: &mut Xoshiro256PlusPlus) -> (Quat, Quat, DVec3) {
+    loop {
+        let qi = random_quat(rng);
+        let qj = random_quat(rng);
+        let dir = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize();
+        let si = gb.site(0, qi);
+        let sj = gb.site(0, qj);
+        let dist = 0.3 + 2.0 * rng.gen::<f64>();
+        let r = dir * dist;
+        let h = claymd::interaction::gay_berne::bp_gap(&si.g, &sj.g, r);
+        if h > 0.02 && h < 0.4 && dist < gb.cutoff() {
+            return (qi, qj, r);
+        }
+    }
+}
+
+fn rotate(q: Quat, theta: DVec3) -> Quat {
+    let a = theta.length();
+    if a == 0.0 {
+        q
+    } else {
+        Quat::from_axis_angle(theta / a, a).mul(q)
+    }
+}
+
+fn check_gradient(gb: &GayBerne, cases: usize, seed: u64) -> f64 {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut worst = 0.0f64;
+    for _ in 0..cases {
+        let (qi, qj, r) = random_pair(gb, &mut rng);
+        let t = eval(gb, qi, qj, r);
+        let d = 1e-7;
+        let mut fd_f = DVec3::ZERO;
+        let mut fd_ti = DVec3::ZERO;
+        let mut fd_tj = DVec3::ZERO;
+        for k in 0..3 {
+            let e = DVec3::AXES[k] * d;
+            // moving x_i by +e changes r by −e: F_i = −∂U/∂x_i
+            let up = eval(gb, qi, qj, r - e).energy;
+            let dn = eval(gb, qi, qj, r + e).energy;
+            fd_f[k] = -(up - dn) / (2.0 * d);
+            fd_ti[k] = -(eval(gb, rotate(qi, e), qj, r).energy - eval(gb, rotate(qi, -e), qj, r).energy) / (2.0 * d);
+            fd_tj[k] = -(eval(gb, qi, rotate(qj, e), r).energy - eval(gb, qi, rotate(qj, -e), r).energy) / (2.0 * d);
+        }
+        let scale = t.force_i.length().max(t.torque_i.length()).max(t.torque_j.length());
+        let rel = [(t.force_i - fd_f).length(), (t.torque_i - fd_ti).length(), (t.torque_j - fd_tj).length()]
+            .into_iter()
+            .fold(0.0f64, f64::max)
+            / scale;
+        assert!(rel <= 1e-6, "finite differences disagree: rel {rel:e}\n F {:?} fd {fd_f:?}\n Ti {:?} fd {fd_ti:?}\n Tj {:?} fd {fd_tj:?}", t.force_i, t.torque_i, t.torque_j);
+        worst = worst.max(rel);
+    }
+    worst
+}
+
+#[test]
+fn forces_and_torques_are_minus_gradient_of_energy_for_discs() {
+    let gb = gb_one_type(1.0, 1.0, 1.0, 2.5, 1.0, 0.2, DVec3::new(1.0, 1.0, 0.1), DVec3::new(0.2, 0.2, 1.0));
+    check_gradient(&gb, 200, 1);
+    let gb = gb_one_type(1.2, 2.0, 1.7, 3.0, 1.3, 0.25, DVec3::new(1.0, 1.0, 0.1), DVec3::new(0.3, 0.3, 1.5));
+    check_gradient(&gb, 200, 2);
+}
+
+#[test]
+fn forces_and_torques_are_minus_gradient_of_energy_for_triaxial_ellipsoids() {
+    let gb = gb_one_type(1.0, 1.5, 2.0, 3.0, 1.0, 0.2, DVec3::new(1.0, 0.6, 0.1), DVec3::new(0.4, 0.7, 1.2));
+    check_gradient(&gb, 300, 3);
+}
+
+#[test]
+fn newton_third_law_and_angular_momentum_balance() {
+    let gb = gb_one_type(1.0, 1.5, 2.0, 3.0, 1.0, 0.2, DVec3::new(1.0, 0.6, 0.1), DVec3::new(0.4, 0.7, 1.2));
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+    for _ in 0..200 {
+        let (qi, qj, r) = random_pair(&gb, &mut rng);
+        let xi = DVec3::new(rng.gen(), rng.gen(), rng.gen()) * 10.0;
+        let xj = xi + r;
+        let t = eval(&gb, qi, qj, r);
+        let fj = -t.force_i;
+        // total torque about the origin: Σ τ + x × F = 0
+        let total = t.torque_i + t.torque_j + xi.cross(t.force_i) + xj.cross(fj);
+        let scale = t.force_i.length() * xj.length() + t.torque_i.length();
+        assert!(total.length() <= 1e-12 * scale, "angular momentum balance {total:?} (scale {scale})");
+    }
+}
+
+#[test]
+fn energy_is_invariant_under_a_global_rotation() {
+    let gb = gb_one_type(1.0, 1.5, 2.0, 3.0, 1.0, 0.2, DVec3::new(1.0, 0.6, 0.1), DVec3::new(0.4, 0.7, 1.2));
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
+    for _ in 0..100 {
+        let (qi, qj, r) = random_pair(&gb, &mut rng);
+        let g = random_quat(&mut rng);
+        let a = eval(&gb, qi, qj, r);
+        let b = eval(&gb, g.mul(qi), g.mul(qj), g.to_mat() * r);
+        assert!((a.energy - b.energy).abs() <= 1e-11 * a.energy.abs(), "{} vs {}", a.energy, b.energy);
+        // and forces/torques rotate with it
+        let rf = g.to_mat() * a.force_i;
+        assert!((rf - b.force_i).length() <= 1e-9 * a.force_i.length());
+    }
+}
+
+#[test]
+fn sphere_limit_is_lennard_jones() {
+    // a = b = c = 0.5, ε_a = ε_b = ε_c = 1, γ = 1, σ = 2a: U = 4ε[(σ/r)¹² − (σ/r)⁶]
+    let (eps, sigma) = (0.7, 1.0);
+    for &(upsilon, mu) in &[(1.0, 1.0), (2.0, 2.0), (0.0, 1.5)] {
+        let gb = GayBerne::new_general(
+            1.0,
+            upsilon,
+            mu,
+            3.0,
+            &[GbType { radii: DVec3::splat(0.5), wells: DVec3::ONE }],
+            vec![GbPairCoeff { epsilon: eps, sigma }],
+        );
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        for _ in 0..50 {
+            let r = 0.9 + 1.5 * rng.gen::<f64>();
+            let dir = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize();
+            let t = eval(&gb, random_quat(&mut rng), random_quat(&mut rng), dir * r);
+            let sr6 = (sigma / r).powi(6);
+            let lj = 4.0 * eps * (sr6 * sr6 - sr6);
+            let lj_f = 24.0 * eps * (2.0 * sr6 * sr6 - sr6) / r; // repulsive positive, along r̂ on j
+            assert!((t.energy - lj).abs() <= 1e-12 * lj.abs().max(1e-3), "U {} vs LJ {}", t.energy, lj);
+            assert!((-t.force_i - lj_f * dir).length() <= 1e-10 * lj_f.abs().max(1e-3));
+            assert!(t.torque_i.length() < 1e-10 && t.torque_j.length() < 1e-10, "no torque on spheres");
+        }
+    }
+}
+
+#[test]
+fn spheres_are_rejected_with_a_clear_error() {
+    let e = GayBerne::new(1.0, 1.0, 1.0, 2.5, &[GbType { radii: DVec3::splat(0.5), wells: DVec3::ONE }], vec![GbPairCoeff { epsilon: 1.0, sigma: 1.0 }])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("type 1 is a sphere"), "{e}");
+}
