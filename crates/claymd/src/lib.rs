@@ -5,6 +5,7 @@
 //! `docs/` for the user guide, and the physics specification for the equations.
 
 pub mod error;
+pub mod integrate;
 pub mod interaction;
 pub mod math;
 pub mod neighbor;

@@ -1,0 +1,166 @@
+//! Rigid-body velocity Verlet in the LAMMPS step order (SPEC §6.2):
+//! `initial_integrate` (half kick v, L; drift x; rotate q) → forces → `final_integrate`
+//! (half kick v, L). Angular momentum L is kept in the lab frame.
+//!
+//! Rotation schemes:
+//! * NO_SQUISH (Miller et al., J. Chem. Phys. 116, 8649 (2002)): symplectic and time
+//!   reversible; free rotation split as R3(Δt/2) R2(Δt/2) R1(Δt) R2(Δt/2) R3(Δt/2) on the
+//!   conjugate quaternion momentum p = 2 S(q)(0, L_body), as LAMMPS `fix rigid/nve`.
+//! * Richardson iteration of LAMMPS `fix nve/asphere` (for trajectory parity with LAMMPS).
+
+use crate::math::{DVec3, Quat};
+use crate::system::{omega_from, System};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Quaternion update scheme.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Rotation {
+    /// NO_SQUISH symplectic splitting (default)
+    #[default]
+    NoSquish,
+    /// Richardson iteration as LAMMPS `fix nve/asphere`
+    Richardson,
+}
+
+/// First half of the step: v += Δt/(2m) F; x += Δt v; L += Δt/2 τ; q advanced by Δt.
+pub fn initial_integrate(sys: &mut System, dt: f64, rotation: Rotation) {
+    let species = &sys.species;
+    let p = &mut sys.particles;
+    p.x.par_iter_mut()
+        .zip(p.v.par_iter_mut())
+        .zip(p.q.par_iter_mut())
+        .zip(p.angmom.par_iter_mut())
+        .zip(p.f.par_iter().zip(p.torque.par_iter()))
+        .zip(p.kind.par_iter())
+        .for_each(|(((((x, v), q), l), (f, t)), &k)| {
+            let s = &species[k as usize];
+            *v += (0.5 * dt / s.mass) * *f;
+            *x += dt * *v;
+            *l += (0.5 * dt) * *t;
+            match rotation {
+                Rotation::Richardson => richardson(q, *l, s.inertia, 0.5 * dt),
+                Rotation::NoSquish => no_squish(q, *l, s.inertia, dt),
+            }
+        });
+}
+
+/// Second half of the step: v += Δt/(2m) F; L += Δt/2 τ.
+pub fn final_integrate(sys: &mut System, dt: f64) {
+    let species = &sys.species;
+    let p = &mut sys.particles;
+    p.v.par_iter_mut()
+        .zip(p.angmom.par_iter_mut())
+        .zip(p.f.par_iter().zip(p.torque.par_iter()))
+        .zip(p.kind.par_iter())
+        .for_each(|(((v, l), (f, t)), &k)| {
+            let s = &species[k as usize];
+            *v += (0.5 * dt / s.mass) * *f;
+            *l += (0.5 * dt) * *t;
+        });
+}
+
+/// LAMMPS `MathExtra::richardson` with dtq = Δt/2: full and two half updates of
+/// dq/dt = ½ (0, ω) ⊗ q, combined as q = N(2 q_half − q_full).
+fn richardson(q: &mut Quat, l: DVec3, inertia: DVec3, dtq: f64) {
+    let w = omega_from(*q, l, inertia);
+    let wq = Quat::vec_mul(w, *q);
+    let qfull = Quat::new(q.w + dtq * wq.w, q.x + dtq * wq.x, q.y + dtq * wq.y, q.z + dtq * wq.z).normalize();
+    let h = 0.5 * dtq;
+    let mut qhalf = Quat::new(q.w + h * wq.w, q.x + h * wq.x, q.y + h * wq.y, q.z + h * wq.z).normalize();
+    let w = omega_from(qhalf, l, inertia);
+    let wq = Quat::vec_mul(w, qhalf);
+    qhalf = Quat::new(qhalf.w + h * wq.w, qhalf.x + h * wq.x, qhalf.y + h * wq.y, qhalf.z + h * wq.z).normalize();
+    *q = Quat::new(2.0 * qhalf.w - qfull.w, 2.0 * qhalf.x - qfull.x, 2.0 * qhalf.y - qfull.y, 2.0 * qhalf.z - qfull.z).normalize();
+}
+
+/// Free-rotation NO_SQUISH step of length Δt for the current angular momentum L (lab).
+fn no_squish(q: &mut Quat, l: DVec3, inertia: DVec3, dt: f64) {
+    let lb = q.to_mat().transpose() * l;
+    let qa = q.to_array();
+    // p = 2 S(q) (0, L_body) = 2 q ⊗ (0, L_body)
+    let pq = q.mul(Quat::new(0.0, lb.x, lb.y, lb.z));
+    let mut p = [2.0 * pq.w, 2.0 * pq.x, 2.0 * pq.y, 2.0 * pq.z];
+    let mut qq = qa;
+    let half = 0.5 * dt;
+    ns_rotate(3, &mut p, &mut qq, inertia, half);
+    ns_rotate(2, &mut p, &mut qq, inertia, half);
+    ns_rotate(1, &mut p, &mut qq, inertia, dt);
+    ns_rotate(2, &mut p, &mut qq, inertia, half);
+    ns_rotate(3, &mut p, &mut qq, inertia, half);
+    // Each sub-flow R_k is the exact flow of L_k²/(2I_k), which is invariant under lab-frame
+    // rotations, so the lab-frame L is unchanged by free rotation: only q is updated (reading
+    // L back from p would add round-off to a conserved quantity).
+    *q = Quat::from_array(qq).normalize();
+}
+
+/// One NO_SQUISH sub-rotation R_k(δ) about body axis k (LAMMPS `no_squish_rotate`).
+#[inline]
+fn ns_rotate(k: usize, p: &mut [f64; 4], q: &mut [f64; 4], inertia: DVec3, dt: f64) {
+    let perm = |v: &[f64; 4]| -> [f64; 4] {
+        match k {
+            1 => [-v[1], v[0], v[3], -v[2]],
+            2 => [-v[2], -v[3], v[0], v[1]],
+            _ => [-v[3], v[2], -v[1], v[0]],
+        }
+    };
+    let kq = perm(q);
+    let kp = perm(p);
+    let ik = inertia[k - 1];
+    let phi = if ik == 0.0 { 0.0 } else { (p[0] * kq[0] + p[1] * kq[1] + p[2] * kq[2] + p[3] * kq[3]) / (4.0 * ik) };
+    let (s, c) = (dt * phi).sin_cos();
+    for m in 0..4 {
+        p[m] = c * p[m] + s * kp[m];
+        q[m] = c * q[m] + s * kq[m];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::system::{Domain, Particles, Species};
+
+    /// Torque-free asymmetric top (three different moments) spinning mostly about the
+    /// intermediate axis, the hardest case (Dzhanibekov flips). Returns the largest relative
+    /// kinetic-energy error over the first and the second half of the run, and |ΔL|/|L|.
+    fn top(rotation: Rotation, dt: f64, steps: usize) -> (f64, f64, f64) {
+        let mut p = Particles::default();
+        p.push(1, 0, DVec3::ZERO, Quat::new(0.9, 0.1, -0.3, 0.2).normalize());
+        p.angmom[0] = DVec3::new(0.05, 3.0, 0.1);
+        let mut sys = System {
+            particles: p,
+            species: vec![Species::new(DVec3::new(1.0, 0.6, 0.2), 2.6)],
+            domain: Domain::new(DVec3::splat(-10.0), DVec3::splat(10.0)),
+            step: 0,
+            time: 0.0,
+        };
+        let ke = |s: &System| 0.5 * s.particles.angmom[0].dot(s.omega(0));
+        let (e0, l0) = (ke(&sys), sys.particles.angmom[0]);
+        let mut emax = [0.0f64; 2];
+        for n in 0..steps {
+            initial_integrate(&mut sys, dt, rotation);
+            final_integrate(&mut sys, dt);
+            let half = usize::from(n >= steps / 2);
+            emax[half] = emax[half].max((ke(&sys) - e0).abs() / e0);
+        }
+        (emax[0], emax[1], (sys.particles.angmom[0] - l0).length() / l0.length())
+    }
+
+    #[test]
+    fn torque_free_asymmetric_top_conserves_energy_and_angular_momentum() {
+        for rot in [Rotation::NoSquish, Rotation::Richardson] {
+            let (e1, e2, dl) = top(rot, 1e-3, 40_000);
+            // without torque the lab-frame L is never changed
+            assert_eq!(dl, 0.0, "{rot:?}: lab-frame angular momentum changed");
+            assert!(e1.max(e2) < 1e-4, "{rot:?}: relative energy error {e1:e} / {e2:e}");
+        }
+        // NO_SQUISH is symplectic and second order: no secular growth of the energy error,
+        // and the error falls by ≈ 4 when Δt is halved
+        let (e1, e2, _) = top(Rotation::NoSquish, 1e-3, 40_000);
+        assert!(e2 < 1.5 * e1, "energy error grows: {e1:e} then {e2:e}");
+        let (f1, f2, _) = top(Rotation::NoSquish, 5e-4, 80_000);
+        let ratio = e1.max(e2) / f1.max(f2);
+        assert!((3.0..5.0).contains(&ratio), "error ratio for dt/2 is {ratio} (expect ≈ 4)");
+    }
+}
