@@ -1,1 +1,218 @@
-fn main(){}
+//! `claymd`: the command-line front end of the claymd library.
+
+use clap::{Parser, Subcommand};
+use claymd::io::config::LoadedConfig;
+use claymd::io::provenance::{utc_now, Provenance};
+use claymd::protocol::runner::{Driver, StopReason};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+mod bench;
+
+/// Particle-scale molecular dynamics of clay platelets (rigid ellipsoids, Gay-Berne-type
+/// potentials, LAMMPS `units micro`: µm, pg, µs, energy 1e-15 J, pressure kPa).
+#[derive(Parser)]
+#[command(name = "claymd", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a simulation (without CONFIG: the built-in default)
+    Run {
+        /// TOML configuration file
+        config: Option<PathBuf>,
+        /// output folder (default: runs/<config name>/)
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// override a configuration key, e.g. --set run.steps=2000 (repeatable)
+        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+        set: Vec<String>,
+        /// replace a run already in the output folder
+        #[arg(long)]
+        force: bool,
+        /// no progress bar or summary
+        #[arg(short, long)]
+        quiet: bool,
+        /// worker threads (default: run.threads, else all cores)
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Check a configuration and report every problem
+    Validate {
+        /// TOML configuration file
+        config: PathBuf,
+        /// override a configuration key (repeatable)
+        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+        set: Vec<String>,
+    },
+    /// Continue an interrupted or finished run from its checkpoint
+    Resume {
+        /// the run's output folder
+        dir: PathBuf,
+        /// new total step count (default: the run's run.steps)
+        #[arg(long)]
+        steps: Option<u64>,
+        /// no progress bar or summary
+        #[arg(short, long)]
+        quiet: bool,
+        /// worker threads (use the run's count for a bitwise-identical continuation)
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Measure particle-steps per second on the Gay-Berne disc benchmark
+    Bench(bench::BenchArgs),
+}
+
+fn set_threads(n: usize) {
+    if n > 0 {
+        // fails only if the pool was already built, which does not happen here
+        let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
+    }
+}
+
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let f = flag.clone();
+    let _ = ctrlc::set_handler(move || {
+        if f.swap(true, Ordering::SeqCst) {
+            eprintln!("\nsecond interrupt: exiting without a checkpoint");
+            std::process::exit(130);
+        }
+        eprintln!("\ninterrupt: writing a checkpoint and stopping (Ctrl-C again to abort)");
+    });
+    flag
+}
+
+fn progress_bar(quiet: bool, total: u64, start: u64) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(total);
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps  {per_sec}  ETA {eta}")
+            .expect("template")
+            .progress_chars("=> "),
+    );
+    pb.set_position(start);
+    pb.reset_eta();
+    pb
+}
+
+fn drive(mut d: Driver, dir: &Path, quiet: bool) -> Result<ExitCode, claymd::Error> {
+    let flag = interrupt_flag();
+    let pb = progress_bar(quiet, d.total_steps, d.sim.system.step);
+    let res = d.run(&flag, &mut |s, _| pb.set_position(s));
+    pb.finish_and_clear();
+    let summary = match res {
+        Ok(s) => s,
+        Err(e @ claymd::Error::Unstable { .. }) => {
+            eprintln!("error: {e}");
+            eprintln!("the last good checkpoint is kept in {}", dir.join("checkpoint.bin").display());
+            return Ok(ExitCode::from(2));
+        }
+        Err(e) => return Err(e),
+    };
+    if !quiet {
+        let t = &summary.last;
+        eprintln!(
+            "step {}: pe {:.9e}  etotal {:.9e}  T {:.4} K  p {:.6e} kPa  ({} steps in {:.2} s, {:.0} steps/s)",
+            summary.step,
+            t.pe,
+            t.pe + t.ke_trans + t.ke_rot,
+            t.temperature,
+            (t.pressure.xx + t.pressure.yy + t.pressure.zz) / 3.0,
+            summary.steps_done,
+            summary.wall_s,
+            summary.steps_done as f64 / summary.wall_s.max(1e-9)
+        );
+        eprintln!("outputs in {}: thermo.csv, dump.lammpstrj, checkpoint.bin, run.toml, provenance.toml", dir.display());
+    }
+    if summary.reason == StopReason::Interrupted {
+        eprintln!("interrupted at step {}; continue with: claymd resume {}", summary.step, dir.display());
+        return Ok(ExitCode::from(130));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn provenance(seeds: Vec<u64>) -> Provenance {
+    Provenance {
+        claymd_version: env!("CARGO_PKG_VERSION").to_string(),
+        git_commit: option_env!("CLAYMD_GIT_COMMIT").map(str::to_string),
+        command_line: std::env::args().collect(),
+        seeds,
+        threads: rayon::current_num_threads(),
+        start_time: utc_now(),
+        host: std::fs::read_to_string("/etc/hostname").ok().map(|s| s.trim().to_string()),
+    }
+}
+
+fn real_main() -> Result<ExitCode, claymd::Error> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { config, output, set, force, quiet, threads } => {
+            let lc = match &config {
+                Some(p) => LoadedConfig::from_file(p, &set)?,
+                None => LoadedConfig::builtin(&set)?,
+            };
+            set_threads(threads.unwrap_or(lc.config.run.threads));
+            let dir = output.unwrap_or_else(|| PathBuf::from("runs").join(&lc.name));
+            let c = &lc.config;
+            let mut seeds = Vec::new();
+            if let Some(l) = &c.system.lattice {
+                seeds.push(l.seed);
+            }
+            if let Some(v) = &c.system.velocity {
+                seeds.push(v.seed);
+            }
+            seeds.push(c.thermostat.seed);
+            let d = Driver::start(&lc, &dir, force, &provenance(seeds))?;
+            if !quiet {
+                eprintln!(
+                    "claymd {}: {} particles, {} pairs in the list, {} steps of {} µs, {} thread(s) → {}",
+                    env!("CARGO_PKG_VERSION"),
+                    d.sim.system.len(),
+                    d.sim.nl.pairs(),
+                    d.total_steps,
+                    d.sim.dt,
+                    rayon::current_num_threads(),
+                    dir.display()
+                );
+            }
+            drive(d, &dir, quiet)
+        }
+        Command::Validate { config, set } => {
+            let lc = LoadedConfig::from_file(&config, &set)?;
+            // also read the data file and build the interaction, as a run would
+            let sys = claymd::protocol::runner::initial_system(&lc)?;
+            let mut sim = claymd::protocol::runner::Simulation::new(&lc.config, sys)?;
+            sim.setup()?;
+            println!("{}: valid ({} particles, {} pairs within the cut-off at step 0)", config.display(), sim.system.len(), sim.last.interacting);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Resume { dir, steps, quiet, threads } => {
+            set_threads(threads.unwrap_or(0));
+            let d = Driver::resume(&dir, steps)?;
+            if !quiet {
+                eprintln!("resuming {} at step {} of {}", dir.display(), d.sim.system.step, d.total_steps);
+            }
+            drive(d, &dir, quiet)
+        }
+        Command::Bench(args) => bench::run(args),
+    }
+}
+
+fn main() -> ExitCode {
+    match real_main() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -4,11 +4,15 @@
 //! rigid-body velocity Verlet in LAMMPS `units micro` (µm, pg, µs). See the README and
 //! `docs/` for the user guide, and the physics specification for the equations.
 
+pub mod analysis;
+pub mod bench;
 pub mod error;
 pub mod integrate;
 pub mod interaction;
+pub mod io;
 pub mod math;
 pub mod neighbor;
+pub mod protocol;
 pub mod system;
 pub mod units;
 

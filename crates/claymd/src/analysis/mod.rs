@@ -1,0 +1,179 @@
+//! Observables: kinetic energies, temperature, stress tensor (SPEC §5), void ratio and the
+//! fabric tensor Φ_ij = (1/N) Σ n_i n_j of the platelet normals.
+
+use crate::interaction::PairSums;
+use crate::math::{sym_eigen, DVec3, Sym3};
+use crate::system::System;
+use crate::units;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// One set of thermodynamic observables.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Thermo {
+    /// step
+    pub step: u64,
+    /// time (µs)
+    pub time: f64,
+    /// potential energy (1e-15 J)
+    pub pe: f64,
+    /// translational kinetic energy Σ ½ m v² (1e-15 J)
+    pub ke_trans: f64,
+    /// rotational kinetic energy Σ ½ L·ω (1e-15 J)
+    pub ke_rot: f64,
+    /// translational temperature 2 KE_trans / ((3N − 3) k_B) (K)
+    pub temperature: f64,
+    /// symmetric part of the pressure tensor (kPa, compression positive)
+    pub pressure: Sym3,
+    /// norm of the antisymmetric part of the pressure tensor (kPa)
+    pub p_asym: f64,
+    /// box volume (µm³)
+    pub volume: f64,
+    /// box lengths (µm)
+    pub len: DVec3,
+    /// void ratio V/V_s − 1
+    pub void_ratio: f64,
+    /// fabric tensor
+    pub fabric: Sym3,
+    /// fabric eigenvalues, ascending
+    pub fabric_eig: [f64; 3],
+    /// pairs inside the cut-off
+    pub pairs: u64,
+}
+
+/// Kinetic energies and the kinetic stress tensor Σ m v v.
+pub fn kinetic(sys: &System) -> (f64, f64, [f64; 9]) {
+    let p = &sys.particles;
+    (0..sys.len())
+        .into_par_iter()
+        .with_min_len(512)
+        .map(|k| {
+            let s = &sys.species[p.kind[k] as usize];
+            let v = p.v[k];
+            let w = sys.omega(k);
+            let mut t = [0.0; 9];
+            for a in 0..3 {
+                for b in 0..3 {
+                    t[3 * a + b] = s.mass * v[a] * v[b];
+                }
+            }
+            (0.5 * s.mass * v.length_squared(), 0.5 * p.angmom[k].dot(w), t)
+        })
+        .reduce(
+            || (0.0, 0.0, [0.0; 9]),
+            |a, b| {
+                let mut t = a.2;
+                for k in 0..9 {
+                    t[k] += b.2[k];
+                }
+                (a.0 + b.0, a.1 + b.1, t)
+            },
+        )
+}
+
+/// Fabric tensor Φ = (1/N) Σ n ⊗ n over the minor axes.
+pub fn fabric(sys: &System) -> Sym3 {
+    let n = sys.len().max(1) as f64;
+    let mut f = Sym3::default();
+    for k in 0..sys.len() {
+        let v = sys.normal(k);
+        f.xx += v.x * v.x;
+        f.yy += v.y * v.y;
+        f.zz += v.z * v.z;
+        f.xy += v.x * v.y;
+        f.xz += v.x * v.z;
+        f.yz += v.y * v.z;
+    }
+    Sym3 { xx: f.xx / n, yy: f.yy / n, zz: f.zz / n, xy: f.xy / n, xz: f.xz / n, yz: f.yz / n }
+}
+
+/// All observables from the state and the totals of the last force evaluation
+/// (`extra_virial` adds contributions beyond the pair forces, zero for now).
+pub fn measure(sys: &System, sums: &PairSums) -> Thermo {
+    let (ke_trans, ke_rot, kin) = kinetic(sys);
+    let vol = sys.domain.volume();
+    let mut p = [0.0; 9];
+    for k in 0..9 {
+        p[k] = (kin[k] + sums.virial[k]) / vol;
+    }
+    let pressure = Sym3 {
+        xx: p[0],
+        yy: p[4],
+        zz: p[8],
+        xy: 0.5 * (p[1] + p[3]),
+        xz: 0.5 * (p[2] + p[6]),
+        yz: 0.5 * (p[5] + p[7]),
+    };
+    let p_asym = (0.5 * ((p[1] - p[3]).powi(2) + (p[2] - p[6]).powi(2) + (p[5] - p[7]).powi(2))).sqrt();
+    let dof = (3 * sys.len()).saturating_sub(3).max(1) as f64;
+    let fab = fabric(sys);
+    let (eig, _) = sym_eigen(&fab);
+    Thermo {
+        step: sys.step,
+        time: sys.time,
+        pe: sums.energy,
+        ke_trans,
+        ke_rot,
+        temperature: 2.0 * ke_trans / (dof * units::KB),
+        pressure,
+        p_asym,
+        volume: vol,
+        len: sys.domain.len,
+        void_ratio: vol / sys.solids_volume() - 1.0,
+        fabric: fab,
+        fabric_eig: eig,
+        pairs: sums.interacting,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Quat;
+    use crate::system::{Domain, Particles, Species};
+    use rand::SeedableRng;
+
+    #[test]
+    fn random_orientations_give_isotropic_fabric() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        let mut p = Particles::default();
+        let n = 20_000;
+        for k in 0..n {
+            p.push(k as u64 + 1, 0, DVec3::ZERO, crate::protocol::prepare::random_orientation(&mut rng));
+        }
+        let sys = System {
+            particles: p,
+            species: vec![Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)],
+            domain: Domain::new(DVec3::ZERO, DVec3::splat(10.0)),
+            step: 0,
+            time: 0.0,
+        };
+        let f = fabric(&sys);
+        // SPEC §11: 1σ scatter of each diagonal √((1/5 − 1/9)/N) = 0.0021 here; allow 4σ
+        let tol = 4.0 * ((0.2f64 - 1.0 / 9.0) / n as f64).sqrt();
+        for d in [f.xx, f.yy, f.zz] {
+            assert!((d - 1.0 / 3.0).abs() < tol, "diagonal {d}");
+        }
+        assert!((f.xx + f.yy + f.zz - 1.0).abs() < 1e-12, "trace 1");
+        assert!(f.xy.abs() < tol && f.xz.abs() < tol && f.yz.abs() < tol);
+    }
+
+    #[test]
+    fn horizontal_platelets_give_phi_zz_one_and_void_ratio_matches_spec() {
+        let mut p = Particles::default();
+        for k in 0..8 {
+            p.push(k + 1, 0, DVec3::splat(k as f64), Quat::from_axis_angle(DVec3::Z, k as f64));
+        }
+        let sys = System {
+            particles: p,
+            species: vec![Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)],
+            domain: Domain::new(DVec3::ZERO, DVec3::splat(45.1 / 22.0 * 2.0)),
+            step: 0,
+            time: 0.0,
+        };
+        let t = measure(&sys, &PairSums::default());
+        assert!((t.fabric.zz - 1.0).abs() < 1e-14 && (t.fabric_eig[2] - 1.0).abs() < 1e-12);
+        // SPEC §0: e0 = 19.567 for spacing 2.05 µm (8 particles in a 4.1 µm box)
+        assert!((t.void_ratio - 19.567).abs() < 1e-3, "e = {}", t.void_ratio);
+    }
+}

@@ -1,0 +1,536 @@
+//! Run configuration: serde structs read straight from TOML (`deny_unknown_fields`), dotted
+//! `--set` overrides, and one validation pass that reports every problem with its key path,
+//! value and allowed range. Units are the internal ones (µm, pg, µs, K) unless a key says
+//! otherwise. The reference is `docs/config.md`.
+
+use crate::error::{ConfigProblem, Error, Result};
+use crate::integrate::Rotation;
+use crate::protocol::prepare::Orientation;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The built-in default run (`claymd run` without a config): also `examples/quickstart.toml`.
+pub const DEFAULT_CONFIG: &str = include_str!("../presets/default.toml");
+
+/// A whole run configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// where the particles come from
+    #[serde(default)]
+    pub system: SystemConfig,
+    /// the pair interaction
+    pub interaction: InteractionConfig,
+    /// time integration
+    #[serde(default)]
+    pub integrator: IntegratorConfig,
+    /// damping / thermostat
+    #[serde(default)]
+    pub thermostat: ThermostatConfig,
+    /// neighbour list
+    #[serde(default)]
+    pub neighbor: NeighborConfig,
+    /// run length and threads
+    #[serde(default)]
+    pub run: RunConfig,
+    /// output files
+    #[serde(default)]
+    pub output: OutputConfig,
+}
+
+/// `[system]`: a LAMMPS data file or a lattice.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SystemConfig {
+    /// LAMMPS data file (atom_style ellipsoid, units micro), relative to the config file
+    pub data: Option<PathBuf>,
+    /// simple-cubic lattice
+    pub lattice: Option<LatticeConfig>,
+    /// initial velocities (overrides those of a data file)
+    pub velocity: Option<VelocityConfig>,
+}
+
+/// `[system.lattice]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LatticeConfig {
+    /// particles per axis [nx, ny, nz]
+    pub n: [usize; 3],
+    /// lattice spacing (µm)
+    pub spacing: f64,
+    /// full axes (diameters) of the ellipsoid along body x, y, z (µm), as LAMMPS `shape`
+    #[serde(default = "default_diameters")]
+    pub diameters: [f64; 3],
+    /// density (pg/µm³; 2.6 = 2600 kg/m³)
+    #[serde(default = "default_density")]
+    pub density: f64,
+    /// `random` (uniform) or `aligned`
+    #[serde(default)]
+    pub orientation: Orientation,
+    /// seed of the orientation stream (Xoshiro256++)
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+}
+
+/// `[system.velocity]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VelocityConfig {
+    /// temperature of the Gaussian velocities (K)
+    pub temperature: f64,
+    /// seed of the velocity stream (Xoshiro256++)
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+}
+
+/// Which pair interaction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum InteractionKind {
+    /// LAMMPS `pair_style gayberne`
+    #[serde(rename = "gay-berne")]
+    GayBerne,
+}
+
+/// `[interaction]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InteractionConfig {
+    /// `gay-berne`
+    pub kind: InteractionKind,
+    /// γ: shift of the radial function
+    pub gamma: f64,
+    /// υ: exponent of η
+    pub upsilon: f64,
+    /// μ: exponent of χ
+    pub mu: f64,
+    /// centre–centre cut-off (µm)
+    pub cutoff: f64,
+    /// `pair_coeff` lines
+    #[serde(default)]
+    pub coeff: Vec<CoeffConfig>,
+}
+
+/// `[[interaction.coeff]]`: LAMMPS `pair_coeff I J ε σ εia εib εic εja εjb εjc`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CoeffConfig {
+    /// the type pair [I, J] (LAMMPS types, from 1)
+    pub types: [u32; 2],
+    /// ε (energy)
+    pub epsilon: f64,
+    /// σ (µm)
+    pub sigma: f64,
+    /// relative well depths of type I
+    pub well_i: [f64; 3],
+    /// relative well depths of type J
+    pub well_j: [f64; 3],
+}
+
+/// `[integrator]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratorConfig {
+    /// time step (µs)
+    #[serde(default = "default_timestep")]
+    pub timestep: f64,
+    /// `no-squish` (default) or `richardson`
+    #[serde(default)]
+    pub rotation: Rotation,
+}
+
+impl Default for IntegratorConfig {
+    fn default() -> Self {
+        IntegratorConfig { timestep: default_timestep(), rotation: Rotation::default() }
+    }
+}
+
+/// Thermostat kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ThermostatKind {
+    /// plain NVE (default)
+    #[default]
+    None,
+    /// Langevin damping on translation and rotation
+    Langevin,
+}
+
+/// `[thermostat]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThermostatConfig {
+    /// `none` or `langevin`
+    #[serde(default)]
+    pub kind: ThermostatKind,
+    /// bath temperature (K)
+    #[serde(default = "default_temperature")]
+    pub temperature: f64,
+    /// translational damping time (µs)
+    #[serde(default = "default_damp")]
+    pub damp_trans: f64,
+    /// rotational damping time (µs)
+    #[serde(default = "default_damp")]
+    pub damp_rot: f64,
+    /// include the random force (false: drag only)
+    #[serde(default = "default_true")]
+    pub random: bool,
+    /// seed of the counter-based random stream
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+}
+
+impl Default for ThermostatConfig {
+    fn default() -> Self {
+        ThermostatConfig {
+            kind: ThermostatKind::None,
+            temperature: default_temperature(),
+            damp_trans: default_damp(),
+            damp_rot: default_damp(),
+            random: true,
+            seed: default_seed(),
+        }
+    }
+}
+
+/// `[neighbor]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NeighborConfig {
+    /// Verlet skin (µm)
+    #[serde(default = "default_skin")]
+    pub skin: f64,
+}
+
+impl Default for NeighborConfig {
+    fn default() -> Self {
+        NeighborConfig { skin: default_skin() }
+    }
+}
+
+/// `[run]`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// number of MD steps of a plain run
+    #[serde(default)]
+    pub steps: u64,
+    /// worker threads (0 or absent: all cores; the CLI's --threads wins)
+    #[serde(default)]
+    pub threads: usize,
+}
+
+/// `[output]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputConfig {
+    /// steps between rows of thermo.csv (step 0 and the last step are always written)
+    #[serde(default = "default_thermo_every")]
+    pub thermo_every: u64,
+    /// steps between checkpoints (0: only at the end and on interrupt)
+    #[serde(default = "default_checkpoint_every")]
+    pub checkpoint_every: u64,
+    /// trajectory
+    #[serde(default)]
+    pub dump: DumpConfig,
+}
+
+impl Default for OutputConfig {
+    fn default() -> Self {
+        OutputConfig { thermo_every: default_thermo_every(), checkpoint_every: default_checkpoint_every(), dump: DumpConfig::default() }
+    }
+}
+
+/// `[output.dump]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DumpConfig {
+    /// steps between frames (0: only step 0); step 0 is always written
+    #[serde(default = "default_dump_every")]
+    pub every: u64,
+    /// LAMMPS `dump custom` columns
+    #[serde(default = "default_dump_columns")]
+    pub columns: Vec<String>,
+}
+
+impl Default for DumpConfig {
+    fn default() -> Self {
+        DumpConfig { every: default_dump_every(), columns: default_dump_columns() }
+    }
+}
+
+fn default_diameters() -> [f64; 3] {
+    [2.0, 2.0, 0.2]
+}
+fn default_density() -> f64 {
+    2.6
+}
+fn default_seed() -> u64 {
+    20240812
+}
+fn default_timestep() -> f64 {
+    0.001
+}
+fn default_temperature() -> f64 {
+    300.0
+}
+fn default_damp() -> f64 {
+    1.0
+}
+fn default_true() -> bool {
+    true
+}
+fn default_skin() -> f64 {
+    0.3
+}
+fn default_thermo_every() -> u64 {
+    100
+}
+fn default_checkpoint_every() -> u64 {
+    10_000
+}
+fn default_dump_every() -> u64 {
+    1000
+}
+/// Default dump columns: `id type x y z quatw quati quatj quatk shapex shapey shapez`.
+pub fn default_dump_columns() -> Vec<String> {
+    crate::io::dump::DEFAULT_COLUMNS.iter().map(|s| s.to_string()).collect()
+}
+
+/// Apply a `key.path=value` override to a TOML table. The value is read as TOML
+/// (`2000`, `0.5`, `"text"`, `[1, 2]`, `true`); a bare word that is not TOML is a string.
+pub fn apply_override(table: &mut toml::Table, assignment: &str) -> std::result::Result<(), String> {
+    let (path, value) = assignment.split_once('=').ok_or_else(|| format!("--set {assignment}: expected key.path=value"))?;
+    let path = path.trim();
+    let value = value.trim();
+    if path.is_empty() || path.split('.').any(|k| k.is_empty()) {
+        return Err(format!("--set {assignment}: empty key in path"));
+    }
+    let parsed: toml::Value = match format!("v = {value}").parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").expect("key v"),
+        Err(_) => toml::Value::String(value.to_string()),
+    };
+    let keys: Vec<&str> = path.split('.').collect();
+    let mut cur = table;
+    for (n, k) in keys.iter().enumerate() {
+        if n + 1 == keys.len() {
+            cur.insert(k.to_string(), parsed);
+            return Ok(());
+        }
+        let entry = cur.entry(k.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = entry.as_table_mut().ok_or_else(|| format!("--set {assignment}: `{}` is not a table", keys[..=n].join(".")))?;
+    }
+    Ok(())
+}
+
+/// A configuration read from text, with the folder that relative paths are taken from.
+#[derive(Clone, Debug)]
+pub struct LoadedConfig {
+    /// the parsed configuration
+    pub config: Config,
+    /// folder of the config file (relative `system.data` is resolved against it)
+    pub base_dir: PathBuf,
+    /// name for messages (file path or `<built-in default>`)
+    pub origin: String,
+    /// stem used for the default output folder `runs/<name>/`
+    pub name: String,
+}
+
+impl LoadedConfig {
+    /// Parse TOML text, apply overrides, deserialise and validate.
+    pub fn from_str(text: &str, origin: &str, base_dir: &Path, name: &str, overrides: &[String]) -> Result<Self> {
+        let parse_err = |message: String| Error::ConfigParse { path: origin.to_string(), message };
+        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| parse_err(e.to_string()))?;
+        for o in overrides {
+            apply_override(&mut table, o).map_err(parse_err)?;
+        }
+        let config: Config = if overrides.is_empty() {
+            toml::from_str(text).map_err(|e: toml::de::Error| parse_err(e.to_string()))?
+        } else {
+            Config::deserialize(toml::Value::Table(table)).map_err(|e| parse_err(format!("after --set: {e}")))?
+        };
+        let problems = validate(&config);
+        if !problems.is_empty() {
+            return Err(Error::ConfigInvalid { path: origin.to_string(), problems });
+        }
+        Ok(LoadedConfig { config, base_dir: base_dir.to_path_buf(), origin: origin.to_string(), name: name.to_string() })
+    }
+
+    /// Read a config file.
+    pub fn from_file(path: &Path, overrides: &[String]) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("run").to_string();
+        Self::from_str(&text, &path.display().to_string(), &base, &name, overrides)
+    }
+
+    /// The built-in default configuration.
+    pub fn builtin(overrides: &[String]) -> Result<Self> {
+        Self::from_str(DEFAULT_CONFIG, "<built-in default>", Path::new("."), "default", overrides)
+    }
+
+    /// Absolute path of the data file, if any.
+    pub fn data_path(&self) -> Option<PathBuf> {
+        self.config.system.data.as_ref().map(|d| {
+            let p = if d.is_absolute() { d.clone() } else { self.base_dir.join(d) };
+            std::path::absolute(&p).unwrap_or(p)
+        })
+    }
+
+    /// The fully resolved configuration as TOML (data path made absolute), for `run.toml`.
+    pub fn resolved_toml(&self) -> String {
+        let mut c = self.config.clone();
+        c.system.data = self.data_path();
+        toml::to_string(&c).expect("config serialises")
+    }
+}
+
+struct Problems(Vec<ConfigProblem>);
+
+impl Problems {
+    fn push(&mut self, path: impl Into<String>, value: impl std::fmt::Display, allowed: impl Into<String>) {
+        self.0.push(ConfigProblem { path: path.into(), value: value.to_string(), allowed: allowed.into() });
+    }
+    fn positive(&mut self, path: &str, v: f64) {
+        if !(v.is_finite() && v > 0.0) {
+            self.push(path, v, "must be a finite number > 0");
+        }
+    }
+    fn range(&mut self, path: &str, v: f64, lo: f64, hi: f64) {
+        if !(v.is_finite() && v >= lo && v <= hi) {
+            self.push(path, v, format!("must be in [{lo}, {hi}]"));
+        }
+    }
+}
+
+/// Dump columns claymd can write.
+pub const DUMP_COLUMNS: &[&str] = &[
+    "id", "type", "x", "y", "z", "xu", "yu", "zu", "ix", "iy", "iz", "quatw", "quati", "quatj", "quatk", "shapex", "shapey", "shapez", "vx", "vy", "vz",
+    "fx", "fy", "fz", "tqx", "tqy", "tqz", "angmomx", "angmomy", "angmomz", "mass",
+];
+
+/// Check every value of a parsed configuration; returns all problems found.
+pub fn validate(c: &Config) -> Vec<ConfigProblem> {
+    let mut p = Problems(Vec::new());
+    let s = &c.system;
+    match (&s.data, &s.lattice) {
+        (None, None) => p.push("system", "(neither)", "give `data` (a LAMMPS data file) or `[system.lattice]`"),
+        (Some(_), Some(_)) => p.push("system", "(both)", "give either `data` or `[system.lattice]`, not both"),
+        _ => {}
+    }
+    if let Some(l) = &s.lattice {
+        for (k, &n) in l.n.iter().enumerate() {
+            if !(1..=1000).contains(&n) {
+                p.push(format!("system.lattice.n[{k}]"), n, "must be in [1, 1000]");
+            }
+        }
+        p.positive("system.lattice.spacing", l.spacing);
+        for (k, &d) in l.diameters.iter().enumerate() {
+            p.positive(&format!("system.lattice.diameters[{k}]"), d);
+        }
+        p.positive("system.lattice.density", l.density);
+        let dmax = l.diameters.iter().cloned().fold(0.0, f64::max);
+        if l.spacing.is_finite() && l.spacing > 0.0 && l.spacing <= dmax && l.orientation == Orientation::Random {
+            p.push("system.lattice.spacing", l.spacing, format!("must exceed the largest diameter {dmax} µm so randomly oriented particles cannot overlap"));
+        }
+    }
+    if let Some(v) = &s.velocity {
+        p.range("system.velocity.temperature", v.temperature, 0.0, 1e6);
+    }
+    let i = &c.interaction;
+    p.range("interaction.gamma", i.gamma, 0.0, 100.0);
+    p.range("interaction.upsilon", i.upsilon, 0.0, 100.0);
+    if !(i.mu.is_finite() && i.mu > 0.0 && i.mu <= 100.0) {
+        p.push("interaction.mu", i.mu, "must be in (0, 100]");
+    }
+    p.positive("interaction.cutoff", i.cutoff);
+    if i.coeff.is_empty() {
+        p.push("interaction.coeff", "[]", "give at least one [[interaction.coeff]] table (LAMMPS pair_coeff)");
+    }
+    for (n, cf) in i.coeff.iter().enumerate() {
+        let base = format!("interaction.coeff[{n}]");
+        for (k, &t) in cf.types.iter().enumerate() {
+            if t == 0 {
+                p.push(format!("{base}.types[{k}]"), t, "types count from 1");
+            }
+        }
+        p.positive(&format!("{base}.epsilon"), cf.epsilon);
+        p.positive(&format!("{base}.sigma"), cf.sigma);
+        for (name, w) in [("well_i", cf.well_i), ("well_j", cf.well_j)] {
+            for (k, &e) in w.iter().enumerate() {
+                p.positive(&format!("{base}.{name}[{k}]"), e);
+            }
+        }
+        for (m, other) in i.coeff.iter().enumerate().take(n) {
+            let same = other.types == cf.types || (other.types[0] == cf.types[1] && other.types[1] == cf.types[0]);
+            if same {
+                p.push(format!("{base}.types"), format!("{:?}", cf.types), format!("duplicates interaction.coeff[{m}]"));
+            }
+        }
+    }
+    // per-type wells must agree across lines (LAMMPS would silently take the last)
+    let mut wells: Vec<(u32, [f64; 3], String)> = Vec::new();
+    for (n, cf) in i.coeff.iter().enumerate() {
+        for (t, w, name) in [(cf.types[0], cf.well_i, "well_i"), (cf.types[1], cf.well_j, "well_j")] {
+            let path = format!("interaction.coeff[{n}].{name}");
+            match wells.iter().find(|(tt, _, _)| *tt == t) {
+                Some((_, w0, p0)) if *w0 != w => p.push(path, format!("{w:?}"), format!("type {t} already has wells {w0:?} from {p0}; a type has one set of wells")),
+                Some(_) => {}
+                None => wells.push((t, w, path)),
+            }
+        }
+    }
+    let dt = c.integrator.timestep;
+    if !(dt.is_finite() && dt > 0.0 && dt <= 1.0) {
+        p.push("integrator.timestep", dt, "must be in (0, 1] µs");
+    }
+    let t = &c.thermostat;
+    if t.kind == ThermostatKind::Langevin {
+        p.range("thermostat.temperature", t.temperature, 0.0, 1e6);
+        p.positive("thermostat.damp_trans", t.damp_trans);
+        p.positive("thermostat.damp_rot", t.damp_rot);
+    }
+    if !(c.neighbor.skin.is_finite() && c.neighbor.skin >= 0.0 && c.neighbor.skin <= 10.0) {
+        p.push("neighbor.skin", c.neighbor.skin, "must be in [0, 10] µm");
+    }
+    if c.run.threads > 1024 {
+        p.push("run.threads", c.run.threads, "must be in [0, 1024] (0 = all cores)");
+    }
+    if c.output.thermo_every == 0 {
+        p.push("output.thermo_every", 0, "must be ≥ 1");
+    }
+    if c.output.dump.columns.is_empty() {
+        p.push("output.dump.columns", "[]", "give at least one column");
+    }
+    for (k, col) in c.output.dump.columns.iter().enumerate() {
+        if !DUMP_COLUMNS.contains(&col.as_str()) {
+            p.push(format!("output.dump.columns[{k}]"), format!("\"{col}\""), format!("must be one of {}", DUMP_COLUMNS.join(" ")));
+        }
+    }
+    p.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_default_is_valid() {
+        LoadedConfig::builtin(&[]).unwrap();
+    }
+
+    #[test]
+    fn overrides_set_nested_keys_and_typed_values() {
+        let c = LoadedConfig::builtin(&["run.steps=2000".into(), "integrator.rotation=richardson".into()]).unwrap();
+        assert_eq!(c.config.run.steps, 2000);
+        assert_eq!(c.config.integrator.rotation, Rotation::Richardson);
+        let e = LoadedConfig::builtin(&["run.stepz=3".into()]).unwrap_err().to_string();
+        assert!(e.contains("unknown field `stepz`"), "{e}");
+    }
+
+    #[test]
+    fn all_problems_are_reported_at_once() {
+        let e = LoadedConfig::builtin(&["integrator.timestep=-1".into(), "neighbor.skin=-0.1".into()]).unwrap_err().to_string();
+        assert!(e.contains("integrator.timestep = -1: must be in (0, 1] µs"), "{e}");
+        assert!(e.contains("neighbor.skin = -0.1: must be in [0, 10] µm"), "{e}");
+    }
+}

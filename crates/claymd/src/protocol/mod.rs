@@ -1,0 +1,4 @@
+//! Protocols: sample preparation and the run loop.
+
+pub mod prepare;
+pub mod runner;

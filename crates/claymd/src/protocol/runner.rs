@@ -1,0 +1,399 @@
+//! The run loop, in LAMMPS Verlet order: initial integrate → neighbour check/rebuild →
+//! forces and torques → thermostat → final integrate → observers (thermo, dump, checkpoint).
+//!
+//! Stop reasons are typed; a non-finite or exploding state stops the run with the step and
+//! particle id, leaving the last good checkpoint in place. Every file in the output folder
+//! is either appended row by row with flushes (curves, trajectory) or written atomically.
+
+use crate::analysis::{self, Thermo};
+use crate::error::{Error, Result};
+use crate::integrate::{final_integrate, initial_integrate, Langevin, Rotation};
+use crate::interaction::gay_berne::{GayBerne, GbPairCoeff, GbSite, GbType};
+use crate::interaction::{compute_forces, ForceWork, PairSums};
+use crate::io::checkpoint::{self, Checkpoint};
+use crate::io::config::{Config, InteractionConfig, InteractionKind, LoadedConfig, ThermostatKind};
+use crate::io::dump::DumpWriter;
+use crate::io::provenance::Provenance;
+use crate::io::thermo::ThermoWriter;
+use crate::io::{lammps_data, write_atomic};
+use crate::math::DVec3;
+use crate::neighbor::NeighborList;
+use crate::protocol::prepare;
+use crate::system::{Species, System};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The interaction chosen by the configuration; the force loop is monomorphised per variant.
+pub enum Model {
+    /// LAMMPS-compatible Gay-Berne
+    GayBerne {
+        /// the potential
+        pot: GayBerne,
+        /// force-loop buffers
+        work: ForceWork<GbSite>,
+    },
+}
+
+impl Model {
+    /// Build the interaction for the given species from `[interaction]`.
+    pub fn from_config(c: &InteractionConfig, species: &[Species]) -> Result<Model> {
+        match c.kind {
+            InteractionKind::GayBerne => {
+                let nt = species.len();
+                let bad = |m: String| Error::ConfigInvalid {
+                    path: "interaction".into(),
+                    problems: vec![crate::error::ConfigProblem { path: "interaction.coeff".into(), value: "…".into(), allowed: m }],
+                };
+                let mut table: Vec<Option<GbPairCoeff>> = vec![None; nt * nt];
+                let mut wells: Vec<Option<DVec3>> = vec![None; nt];
+                for cf in &c.coeff {
+                    let (i, j) = (cf.types[0] as usize, cf.types[1] as usize);
+                    if i > nt || j > nt {
+                        return Err(bad(format!("types {:?}: the system has {nt} type(s)", cf.types)));
+                    }
+                    let v = GbPairCoeff { epsilon: cf.epsilon, sigma: cf.sigma };
+                    table[(i - 1) * nt + (j - 1)] = Some(v);
+                    table[(j - 1) * nt + (i - 1)] = Some(v);
+                    wells[i - 1] = Some(DVec3::from_array(cf.well_i));
+                    wells[j - 1] = Some(DVec3::from_array(cf.well_j));
+                }
+                // missing I≠J pairs: geometric mixing as LAMMPS (pair_modify mix geometric)
+                for i in 0..nt {
+                    for j in 0..nt {
+                        if table[i * nt + j].is_none() {
+                            match (table[i * nt + i], table[j * nt + j]) {
+                                (Some(a), Some(b)) => {
+                                    table[i * nt + j] = Some(GbPairCoeff { epsilon: (a.epsilon * b.epsilon).sqrt(), sigma: (a.sigma * b.sigma).sqrt() })
+                                }
+                                _ => return Err(bad(format!("no coefficients for types [{}, {}] and none to mix them from", i + 1, j + 1))),
+                            }
+                        }
+                    }
+                }
+                let types: Vec<GbType> = species
+                    .iter()
+                    .enumerate()
+                    .map(|(t, s)| {
+                        wells[t].map(|w| GbType { radii: s.radii, wells: w }).ok_or_else(|| bad(format!("type {} has no well depths", t + 1)))
+                    })
+                    .collect::<Result<_>>()?;
+                let coeff = table.into_iter().map(|c| c.expect("filled")).collect();
+                Ok(Model::GayBerne { pot: GayBerne::new(c.gamma, c.upsilon, c.mu, c.cutoff, &types, coeff)?, work: ForceWork::default() })
+            }
+        }
+    }
+
+    /// Largest centre–centre cut-off (µm).
+    pub fn cutoff(&self) -> f64 {
+        match self {
+            Model::GayBerne { pot, .. } => pot.cutoff_distance(),
+        }
+    }
+
+    /// Pair forces and torques into the system.
+    pub fn compute(&mut self, sys: &mut System, nl: &NeighborList) -> PairSums {
+        match self {
+            Model::GayBerne { pot, work } => compute_forces(pot, sys, nl, work),
+        }
+    }
+}
+
+/// A system with its interaction, neighbour list and integrator settings.
+pub struct Simulation {
+    /// the state
+    pub system: System,
+    /// the interaction
+    pub model: Model,
+    /// the Verlet list
+    pub nl: NeighborList,
+    /// time step (µs)
+    pub dt: f64,
+    /// rotation scheme
+    pub rotation: Rotation,
+    /// thermostat, when on
+    pub thermostat: Option<Langevin>,
+    /// totals of the last force evaluation
+    pub last: PairSums,
+    /// work done by the thermostat so far (1e-15 J)
+    pub w_damping: f64,
+}
+
+/// Build the initial system of a configuration (data file or lattice, then velocities).
+pub fn initial_system(lc: &LoadedConfig) -> Result<System> {
+    let c = &lc.config;
+    let mut sys = if let Some(path) = lc.data_path() {
+        lammps_data::read(&path)?
+    } else {
+        let l = c.system.lattice.as_ref().expect("validated: lattice or data");
+        let radii = 0.5 * DVec3::from_array(l.diameters);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(l.seed);
+        prepare::lattice(l.n, l.spacing, Species::new(radii, l.density), l.orientation, &mut rng)
+    };
+    if let Some(v) = &c.system.velocity {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(v.seed);
+        prepare::assign_velocities(&mut sys, v.temperature, &mut rng);
+    }
+    Ok(sys)
+}
+
+impl Simulation {
+    /// A simulation of `system` with the settings of `config` (no forces computed yet).
+    pub fn new(config: &Config, system: System) -> Result<Self> {
+        let model = Model::from_config(&config.interaction, &system.species)?;
+        let nl = NeighborList::new(model.cutoff(), config.neighbor.skin);
+        let t = &config.thermostat;
+        let thermostat = (t.kind == ThermostatKind::Langevin).then(|| Langevin {
+            temperature: t.temperature,
+            damp_trans: t.damp_trans,
+            damp_rot: t.damp_rot,
+            random: t.random,
+            seed: t.seed,
+        });
+        Ok(Simulation {
+            system,
+            model,
+            nl,
+            dt: config.integrator.timestep,
+            rotation: config.integrator.rotation,
+            thermostat,
+            last: PairSums::default(),
+            w_damping: 0.0,
+        })
+    }
+
+    /// Set up a fresh run: build the list, reject overlaps, compute the step-0 forces.
+    pub fn setup(&mut self) -> Result<()> {
+        self.nl.build(&mut self.system)?;
+        prepare::check_overlaps(&self.system, &self.nl)?;
+        self.forces();
+        self.check_state()
+    }
+
+    fn forces(&mut self) {
+        self.last = self.model.compute(&mut self.system, &self.nl);
+        if let Some(th) = &self.thermostat {
+            self.w_damping += th.apply(&mut self.system, self.dt) * self.dt;
+        }
+    }
+
+    /// Advance one step.
+    pub fn step(&mut self) -> Result<()> {
+        self.system.step += 1;
+        self.system.time = self.system.step as f64 * self.dt;
+        initial_integrate(&mut self.system, self.dt, self.rotation);
+        if self.nl.needs_rebuild(&self.system) {
+            self.nl.build(&mut self.system)?;
+        }
+        self.forces();
+        final_integrate(&mut self.system, self.dt);
+        self.check_state()
+    }
+
+    /// Observables of the current step.
+    pub fn thermo(&self) -> Thermo {
+        analysis::measure(&self.system, &self.last)
+    }
+
+    /// Detect a blow-up: any non-finite coordinate, velocity, force or torque, or a particle
+    /// moving more than a quarter of the smallest box length in one step.
+    fn check_state(&self) -> Result<()> {
+        let p = &self.system.particles;
+        let limit = 0.25 * self.system.domain.len.min_element();
+        let dt = self.dt;
+        let bad = (0..p.len()).into_par_iter().with_min_len(1024).find_first(|&k| {
+            !(p.x[k].is_finite() && p.v[k].is_finite() && p.f[k].is_finite() && p.torque[k].is_finite() && p.angmom[k].is_finite() && p.q[k].norm_sq().is_finite())
+                || p.v[k].length() * dt > limit
+        });
+        if let Some(k) = bad {
+            let what = if !p.x[k].is_finite() {
+                format!("has a non-finite position {:?}", p.x[k])
+            } else if !p.f[k].is_finite() || !p.torque[k].is_finite() {
+                format!("has a non-finite force {:?} / torque {:?}", p.f[k], p.torque[k])
+            } else if !p.v[k].is_finite() || !p.angmom[k].is_finite() {
+                format!("has a non-finite velocity {:?} / angular momentum {:?}", p.v[k], p.angmom[k])
+            } else {
+                format!("moved {:.3} µm in one step (speed {:.3e} µm/µs): the time step is too large or particles overlap", p.v[k].length() * dt, p.v[k].length())
+            };
+            return Err(Error::Unstable { step: self.system.step, particle: p.id[k], what });
+        }
+        Ok(())
+    }
+}
+
+/// Why a run stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    /// all steps done
+    Completed,
+    /// interrupted (Ctrl-C); a checkpoint was written
+    Interrupted,
+}
+
+/// The result of a run.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    /// why it stopped
+    pub reason: StopReason,
+    /// the last step
+    pub step: u64,
+    /// steps done in this invocation
+    pub steps_done: u64,
+    /// wall time of the loop (s)
+    pub wall_s: f64,
+    /// observables at the last step
+    pub last: Thermo,
+}
+
+/// Names of the files in an output folder.
+pub mod files {
+    /// resolved configuration
+    pub const RUN_TOML: &str = "run.toml";
+    /// provenance record
+    pub const PROVENANCE: &str = "provenance.toml";
+    /// thermodynamic curves
+    pub const THERMO: &str = "thermo.csv";
+    /// trajectory
+    pub const DUMP: &str = "dump.lammpstrj";
+    /// checkpoint
+    pub const CHECKPOINT: &str = "checkpoint.bin";
+}
+
+/// A run attached to its output folder.
+pub struct Driver {
+    /// the simulation
+    pub sim: Simulation,
+    config: Config,
+    resolved_toml: String,
+    out_dir: PathBuf,
+    thermo: ThermoWriter,
+    dump: DumpWriter,
+    /// last step of the run
+    pub total_steps: u64,
+}
+
+fn prepare_out_dir(dir: &Path, force: bool) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let ours = [files::RUN_TOML, files::THERMO, files::DUMP, files::CHECKPOINT, files::PROVENANCE];
+    for f in ours {
+        let p = dir.join(f);
+        if p.exists() {
+            if !force {
+                return Err(Error::OutputExists { path: dir.to_path_buf(), found: f.to_string() });
+            }
+            std::fs::remove_file(&p).map_err(|e| Error::io(&p, e))?;
+        }
+    }
+    Ok(())
+}
+
+impl Driver {
+    /// Start a new run in `out_dir` (refused if it holds a run, unless `force`).
+    pub fn start(lc: &LoadedConfig, out_dir: &Path, force: bool, provenance: &Provenance) -> Result<Driver> {
+        let system = initial_system(lc)?;
+        let mut sim = Simulation::new(&lc.config, system)?;
+        sim.setup()?;
+        prepare_out_dir(out_dir, force)?;
+        let resolved = lc.resolved_toml();
+        write_atomic(&out_dir.join(files::RUN_TOML), resolved.as_bytes())?;
+        let prov = toml::to_string(provenance).expect("provenance serialises");
+        write_atomic(&out_dir.join(files::PROVENANCE), prov.as_bytes())?;
+        let mut d = Driver {
+            thermo: ThermoWriter::open(&out_dir.join(files::THERMO))?,
+            dump: DumpWriter::open(&out_dir.join(files::DUMP), &lc.config.output.dump.columns)?,
+            sim,
+            total_steps: lc.config.run.steps,
+            config: lc.config.clone(),
+            resolved_toml: resolved,
+            out_dir: out_dir.to_path_buf(),
+        };
+        d.thermo.write(&d.sim.thermo(), d.sim.nl.builds)?;
+        d.dump.write_frame(&d.sim.system)?;
+        d.checkpoint()?;
+        Ok(d)
+    }
+
+    /// Continue the run in `out_dir` from its checkpoint; `steps` replaces `run.steps`.
+    pub fn resume(out_dir: &Path, steps: Option<u64>) -> Result<Driver> {
+        let ck_path = out_dir.join(files::CHECKPOINT);
+        let ck = checkpoint::read(&ck_path)?;
+        let lc = LoadedConfig::from_str(&ck.config_toml, &ck_path.display().to_string(), out_dir, "resume", &[])?;
+        let mut sim = Simulation::new(&lc.config, ck.system)?;
+        sim.nl.restore(ck.neighbor, &sim.system.domain)?;
+        sim.nl.builds = ck.neighbor_builds;
+        sim.w_damping = ck.w_damping;
+        // cut the appended outputs back to the checkpoint so that no row appears twice
+        for (f, len) in [(files::THERMO, ck.thermo_bytes), (files::DUMP, ck.dump_bytes)] {
+            let p = out_dir.join(f);
+            let file = std::fs::OpenOptions::new().write(true).open(&p).map_err(|e| Error::io(&p, e))?;
+            file.set_len(len).map_err(|e| Error::io(&p, e))?;
+        }
+        let total_steps = steps.unwrap_or(lc.config.run.steps);
+        Ok(Driver {
+            thermo: ThermoWriter::open(&out_dir.join(files::THERMO))?,
+            dump: DumpWriter::open(&out_dir.join(files::DUMP), &lc.config.output.dump.columns)?,
+            sim,
+            total_steps,
+            config: lc.config,
+            resolved_toml: ck.config_toml,
+            out_dir: out_dir.to_path_buf(),
+        })
+    }
+
+    /// Write a checkpoint of the current step.
+    pub fn checkpoint(&mut self) -> Result<()> {
+        let len = |f: &str| -> Result<u64> {
+            let p = self.out_dir.join(f);
+            Ok(std::fs::metadata(&p).map_err(|e| Error::io(&p, e))?.len())
+        };
+        let ck = Checkpoint {
+            claymd_version: env!("CARGO_PKG_VERSION").to_string(),
+            config_toml: self.resolved_toml.clone(),
+            system: self.sim.system.clone(),
+            neighbor: self.sim.nl.reference.clone(),
+            neighbor_builds: self.sim.nl.builds,
+            thermo_bytes: len(files::THERMO)?,
+            dump_bytes: len(files::DUMP)?,
+            w_damping: self.sim.w_damping,
+        };
+        checkpoint::write(&self.out_dir.join(files::CHECKPOINT), &ck)
+    }
+
+    /// Step until `total_steps` or an interrupt. `progress(step, total)` is called as it goes.
+    pub fn run(&mut self, interrupt: &AtomicBool, progress: &mut dyn FnMut(u64, u64)) -> Result<RunSummary> {
+        let t0 = std::time::Instant::now();
+        let first = self.sim.system.step;
+        let out = self.config.output.clone();
+        let mut reason = StopReason::Completed;
+        while self.sim.system.step < self.total_steps {
+            if interrupt.load(Ordering::Relaxed) {
+                reason = StopReason::Interrupted;
+                break;
+            }
+            self.sim.step()?;
+            let s = self.sim.system.step;
+            if s % out.thermo_every == 0 || s == self.total_steps {
+                self.thermo.write(&self.sim.thermo(), self.sim.nl.builds)?;
+            }
+            if out.dump.every > 0 && s % out.dump.every == 0 {
+                self.dump.write_frame(&self.sim.system)?;
+            }
+            if out.checkpoint_every > 0 && s % out.checkpoint_every == 0 && s != self.total_steps {
+                self.checkpoint()?;
+            }
+            if s % 16 == 0 || s == self.total_steps {
+                progress(s, self.total_steps);
+            }
+        }
+        self.checkpoint()?;
+        Ok(RunSummary {
+            reason,
+            step: self.sim.system.step,
+            steps_done: self.sim.system.step - first,
+            wall_s: t0.elapsed().as_secs_f64(),
+            last: self.sim.thermo(),
+        })
+    }
+}
