@@ -124,10 +124,15 @@ impl GayBerne {
         let minus_dur_dh = 24.0 * c.epsilon * (2.0 * v12 - v6) * varrho / c.sigma;
 
         // η (no r dependence)
+        let eta_base = 2.0 * self.lshape[ki as usize] * self.lshape[kj as usize] / det_g;
         let eta = if self.upsilon == 0.0 {
             1.0
+        } else if self.upsilon == 1.0 {
+            eta_base.sqrt()
+        } else if self.upsilon == 2.0 {
+            eta_base
         } else {
-            (2.0 * self.lshape[ki as usize] * self.lshape[kj as usize] / det_g).powf(0.5 * self.upsilon)
+            eta_base.powf(0.5 * self.upsilon)
         };
 
         // χ
