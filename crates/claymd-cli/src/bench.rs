@@ -48,7 +48,13 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, claymd::Error> {
                     sim.step()?;
                 }
                 let wall = t0.elapsed().as_secs_f64();
-                Ok((sim.system.len(), wall, sim.last.interacting as f64 / sim.system.len() as f64, sim.nl.pairs() as f64 / sim.system.len() as f64, sim.nl.builds - builds0))
+                Ok((
+                    sim.system.len(),
+                    wall,
+                    sim.last.interacting as f64 / sim.system.len() as f64,
+                    sim.nl.pairs() as f64 / sim.system.len() as f64,
+                    sim.nl.builds - builds0,
+                ))
             })?;
             let (np, wall, ppp, listed, builds) = r;
             let rate = (np as f64 * a.steps as f64) / wall;

@@ -192,7 +192,12 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
             let sys = claymd::protocol::runner::initial_system(&lc)?;
             let mut sim = claymd::protocol::runner::Simulation::new(&lc.config, sys)?;
             sim.setup()?;
-            println!("{}: valid ({} particles, {} pairs within the cut-off at step 0)", config.display(), sim.system.len(), sim.last.interacting);
+            println!(
+                "{}: valid ({} particles, {} pairs within the cut-off at step 0)",
+                config.display(),
+                sim.system.len(),
+                sim.last.interacting
+            );
             Ok(ExitCode::SUCCESS)
         }
         Command::Resume { dir, steps, quiet, threads } => {

@@ -43,7 +43,23 @@ fn default_run_writes_curves_trajectory_and_checkpoint() {
     }
     let thermo = std::fs::read_to_string(out.join("thermo.csv")).unwrap();
     let header: Vec<&str> = thermo.lines().next().unwrap().split(',').collect();
-    for c in ["step", "time", "pe", "ke_trans", "ke_rot", "temperature", "pxx", "pyy", "pzz", "pxy", "pxz", "pyz", "volume", "void_ratio", "phi_zz"] {
+    for c in [
+        "step",
+        "time",
+        "pe",
+        "ke_trans",
+        "ke_rot",
+        "temperature",
+        "pxx",
+        "pyy",
+        "pzz",
+        "pxy",
+        "pxz",
+        "pyz",
+        "volume",
+        "void_ratio",
+        "phi_zz",
+    ] {
         assert!(header.contains(&c), "thermo.csv lacks column {c}");
     }
     let last = thermo.lines().last().unwrap();
@@ -77,7 +93,7 @@ fn parity_example_writes_forces_torques_and_pe() {
     assert_eq!(thermo.lines().count(), 2, "header and the step-0 row");
     let pe: f64 = thermo.lines().nth(1).unwrap().split(',').nth(2).unwrap().parse().unwrap();
     // LAMMPS 29 Sep 2021: PotEng = -2.2454796824754828 for this start configuration
-    assert!((pe + 2.2454796824754828).abs() < 1e-12, "pe {pe}");
+    assert!((pe + 2.245_479_682_475_483).abs() < 1e-12, "pe {pe}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -85,7 +101,10 @@ fn parity_example_writes_forces_torques_and_pe() {
 fn validate_reports_problems_and_accepts_good_configs() {
     let o = claymd(&["validate", "examples/lammps-parity/gayberne.toml"], &repo());
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = claymd(&["validate", "examples/lammps-parity/gayberne.toml", "--set", "integrator.timestep=0", "--set", "neighbor.skin=-1"], &repo());
+    let o = claymd(
+        &["validate", "examples/lammps-parity/gayberne.toml", "--set", "integrator.timestep=0", "--set", "neighbor.skin=-1"],
+        &repo(),
+    );
     assert!(!o.status.success());
     let e = stderr(&o);
     assert!(e.contains("integrator.timestep = 0: must be in (0, 1] µs") && e.contains("neighbor.skin = -1"), "{e}");
@@ -113,7 +132,10 @@ fn resume_continues_bitwise_after_an_interrupt() {
     let o = claymd(&["resume", part.to_str().unwrap(), "--quiet", "--threads", "2"], &repo());
     assert!(o.status.success(), "{}", stderr(&o));
     for f in ["thermo.csv", "dump.lammpstrj"] {
-        assert!(std::fs::read(part.join(f)).unwrap() == std::fs::read(full.join(f)).unwrap(), "{f}: resumed run differs from the uninterrupted one");
+        assert!(
+            std::fs::read(part.join(f)).unwrap() == std::fs::read(full.join(f)).unwrap(),
+            "{f}: resumed run differs from the uninterrupted one"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -38,7 +38,8 @@ fn main() {
         }
     }
     let sys = System { particles: p, species: vec![species], domain, step: 0, time: 0.0 };
-    let title = format!("claymd LAMMPS-parity sample: {n} random Gay-Berne discs, box {len} um, seed {seed} (atom_style ellipsoid, units micro)");
+    let title =
+        format!("claymd LAMMPS-parity sample: {n} random Gay-Berne discs, box {len} um, seed {seed} (atom_style ellipsoid, units micro)");
     std::fs::write(out, claymd::io::lammps_data::write(&sys, &title)).unwrap();
     eprintln!("wrote {out}");
 }

@@ -60,17 +60,6 @@ impl Quat {
         Quat::new(self.w * n, self.x * n, self.y * n, self.z * n)
     }
 
-    /// Hamilton product self ⊗ b.
-    pub fn mul(self, b: Quat) -> Quat {
-        let a = self;
-        Quat::new(
-            a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
-            a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
-            a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
-            a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
-        )
-    }
-
     /// (0, v) ⊗ q, written as LAMMPS `MathExtra::vecquat`.
     pub fn vec_mul(v: DVec3, q: Quat) -> Quat {
         Quat::new(
@@ -102,6 +91,20 @@ impl Quat {
     }
 }
 
+impl std::ops::Mul for Quat {
+    type Output = Quat;
+    /// Hamilton product self ⊗ b.
+    fn mul(self, b: Quat) -> Quat {
+        let a = self;
+        Quat::new(
+            a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
+            a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+            a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+            a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
+        )
+    }
+}
+
 /// Symmetric 3×3 matrix stored as its six independent elements.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Sym3 {
@@ -130,14 +133,7 @@ impl Sym3 {
     /// Element-wise sum.
     #[inline(always)]
     pub fn add(&self, o: &Sym3) -> Sym3 {
-        Sym3 {
-            xx: self.xx + o.xx,
-            yy: self.yy + o.yy,
-            zz: self.zz + o.zz,
-            xy: self.xy + o.xy,
-            xz: self.xz + o.xz,
-            yz: self.yz + o.yz,
-        }
+        Sym3 { xx: self.xx + o.xx, yy: self.yy + o.yy, zz: self.zz + o.zz, xy: self.xy + o.xy, xz: self.xz + o.xz, yz: self.yz + o.yz }
     }
 
     /// Matrix–vector product.
@@ -258,7 +254,7 @@ mod tests {
         let q = Quat::new(0.3, -0.5, 0.7, 0.1).normalize();
         let v = DVec3::new(0.2, -1.3, 0.4);
         // q v q* via Hamilton products
-        let qv = q.mul(Quat::new(0.0, v.x, v.y, v.z)).mul(Quat::new(q.w, -q.x, -q.y, -q.z));
+        let qv = q * Quat::new(0.0, v.x, v.y, v.z) * Quat::new(q.w, -q.x, -q.y, -q.z);
         let rv = q.to_mat() * v;
         assert!((rv - DVec3::new(qv.x, qv.y, qv.z)).length() < 1e-14);
         let r = q.to_mat();
@@ -270,7 +266,7 @@ mod tests {
         let q = Quat::new(0.3, -0.5, 0.7, 0.1);
         let v = DVec3::new(0.2, -1.3, 0.4);
         let a = Quat::vec_mul(v, q);
-        let b = Quat::new(0.0, v.x, v.y, v.z).mul(q);
+        let b = Quat::new(0.0, v.x, v.y, v.z) * q;
         assert!((a.w - b.w).abs() + (a.x - b.x).abs() + (a.y - b.y).abs() + (a.z - b.z).abs() < 1e-15);
     }
 

@@ -64,7 +64,13 @@ fn energies_forces_torques_match_lammps_test_vectors() {
             .fold(0.0f64, f64::max)
             / scale;
         assert!(rel_e <= 1e-9, "{label}: energy {} vs LAMMPS {} (rel {rel_e:e})", t.energy, row["energy"]);
-        assert!(rel <= 1e-9, "{label}: force/torque rel error {rel:e}\n  F {:?} vs {fi:?}\n  Ti {:?} vs {ti:?}\n  Tj {:?} vs {tj:?}", t.force_i, t.torque_i, t.torque_j);
+        assert!(
+            rel <= 1e-9,
+            "{label}: force/torque rel error {rel:e}\n  F {:?} vs {fi:?}\n  Ti {:?} vs {ti:?}\n  Tj {:?} vs {tj:?}",
+            t.force_i,
+            t.torque_i,
+            t.torque_j
+        );
         worst = worst.max(rel).max(rel_e);
         n += 1;
     }
@@ -98,7 +104,7 @@ fn rotate(q: Quat, theta: DVec3) -> Quat {
     if a == 0.0 {
         q
     } else {
-        Quat::from_axis_angle(theta / a, a).mul(q)
+        Quat::from_axis_angle(theta / a, a) * q
     }
 }
 
@@ -122,11 +128,16 @@ fn check_gradient(gb: &GayBerne, cases: usize, seed: u64) -> f64 {
             fd_tj[k] = -(eval(gb, qi, rotate(qj, e), r).energy - eval(gb, qi, rotate(qj, -e), r).energy) / (2.0 * d);
         }
         let scale = t.force_i.length().max(t.torque_i.length()).max(t.torque_j.length());
-        let rel = [(t.force_i - fd_f).length(), (t.torque_i - fd_ti).length(), (t.torque_j - fd_tj).length()]
-            .into_iter()
-            .fold(0.0f64, f64::max)
-            / scale;
-        assert!(rel <= 1e-6, "finite differences disagree: rel {rel:e}\n F {:?} fd {fd_f:?}\n Ti {:?} fd {fd_ti:?}\n Tj {:?} fd {fd_tj:?}", t.force_i, t.torque_i, t.torque_j);
+        let rel =
+            [(t.force_i - fd_f).length(), (t.torque_i - fd_ti).length(), (t.torque_j - fd_tj).length()].into_iter().fold(0.0f64, f64::max)
+                / scale;
+        assert!(
+            rel <= 1e-6,
+            "finite differences disagree: rel {rel:e}\n F {:?} fd {fd_f:?}\n Ti {:?} fd {fd_ti:?}\n Tj {:?} fd {fd_tj:?}",
+            t.force_i,
+            t.torque_i,
+            t.torque_j
+        );
         worst = worst.max(rel);
     }
     worst
@@ -171,7 +182,7 @@ fn energy_is_invariant_under_a_global_rotation() {
         let (qi, qj, r) = random_pair(&gb, &mut rng);
         let g = random_quat(&mut rng);
         let a = eval(&gb, qi, qj, r);
-        let b = eval(&gb, g.mul(qi), g.mul(qj), g.to_mat() * r);
+        let b = eval(&gb, g * qi, g * qj, g.to_mat() * r);
         assert!((a.energy - b.energy).abs() <= 1e-11 * a.energy.abs(), "{} vs {}", a.energy, b.energy);
         // and forces/torques rotate with it
         let rf = g.to_mat() * a.force_i;
@@ -209,8 +220,15 @@ fn sphere_limit_is_lennard_jones() {
 
 #[test]
 fn spheres_are_rejected_with_a_clear_error() {
-    let e = GayBerne::new(1.0, 1.0, 1.0, 2.5, &[GbType { radii: DVec3::splat(0.5), wells: DVec3::ONE }], vec![GbPairCoeff { epsilon: 1.0, sigma: 1.0 }])
-        .unwrap_err()
-        .to_string();
+    let e = GayBerne::new(
+        1.0,
+        1.0,
+        1.0,
+        2.5,
+        &[GbType { radii: DVec3::splat(0.5), wells: DVec3::ONE }],
+        vec![GbPairCoeff { epsilon: 1.0, sigma: 1.0 }],
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("type 1 is a sphere"), "{e}");
 }

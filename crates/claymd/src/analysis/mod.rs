@@ -96,14 +96,7 @@ pub fn measure(sys: &System, sums: &PairSums) -> Thermo {
     for k in 0..9 {
         p[k] = (kin[k] + sums.virial[k]) / vol;
     }
-    let pressure = Sym3 {
-        xx: p[0],
-        yy: p[4],
-        zz: p[8],
-        xy: 0.5 * (p[1] + p[3]),
-        xz: 0.5 * (p[2] + p[6]),
-        yz: 0.5 * (p[5] + p[7]),
-    };
+    let pressure = Sym3 { xx: p[0], yy: p[4], zz: p[8], xy: 0.5 * (p[1] + p[3]), xz: 0.5 * (p[2] + p[6]), yz: 0.5 * (p[5] + p[7]) };
     let p_asym = (0.5 * ((p[1] - p[3]).powi(2) + (p[2] - p[6]).powi(2) + (p[5] - p[7]).powi(2))).sqrt();
     let dof = (3 * sys.len()).saturating_sub(3).max(1) as f64;
     let fab = fabric(sys);

@@ -50,15 +50,13 @@ pub fn initial_integrate(sys: &mut System, dt: f64, rotation: Rotation) {
 pub fn final_integrate(sys: &mut System, dt: f64) {
     let species = &sys.species;
     let p = &mut sys.particles;
-    p.v.par_iter_mut()
-        .zip(p.angmom.par_iter_mut())
-        .zip(p.f.par_iter().zip(p.torque.par_iter()))
-        .zip(p.kind.par_iter())
-        .for_each(|(((v, l), (f, t)), &k)| {
+    p.v.par_iter_mut().zip(p.angmom.par_iter_mut()).zip(p.f.par_iter().zip(p.torque.par_iter())).zip(p.kind.par_iter()).for_each(
+        |(((v, l), (f, t)), &k)| {
             let s = &species[k as usize];
             *v += (0.5 * dt / s.mass) * *f;
             *l += (0.5 * dt) * *t;
-        });
+        },
+    );
 }
 
 /// LAMMPS `MathExtra::richardson` with dtq = Δt/2: full and two half updates of
@@ -80,7 +78,7 @@ fn no_squish(q: &mut Quat, l: DVec3, inertia: DVec3, dt: f64) {
     let lb = q.to_mat().transpose() * l;
     let qa = q.to_array();
     // p = 2 S(q) (0, L_body) = 2 q ⊗ (0, L_body)
-    let pq = q.mul(Quat::new(0.0, lb.x, lb.y, lb.z));
+    let pq = *q * Quat::new(0.0, lb.x, lb.y, lb.z);
     let mut p = [2.0 * pq.w, 2.0 * pq.x, 2.0 * pq.y, 2.0 * pq.z];
     let mut qq = qa;
     let half = 0.5 * dt;

@@ -94,7 +94,10 @@ impl GayBerne {
             coeff,
             shape2: types.iter().map(|t| t.radii * t.radii).collect(),
             lshape: types.iter().map(|t| (t.radii.x * t.radii.y + t.radii.z * t.radii.z) * (t.radii.x * t.radii.y).sqrt()).collect(),
-            well: types.iter().map(|t| DVec3::new(t.wells.x.powf(-1.0 / mu), t.wells.y.powf(-1.0 / mu), t.wells.z.powf(-1.0 / mu))).collect(),
+            well: types
+                .iter()
+                .map(|t| DVec3::new(t.wells.x.powf(-1.0 / mu), t.wells.y.powf(-1.0 / mu), t.wells.z.powf(-1.0 / mu)))
+                .collect(),
         }
     }
 

@@ -404,8 +404,8 @@ impl Problems {
 
 /// Dump columns claymd can write.
 pub const DUMP_COLUMNS: &[&str] = &[
-    "id", "type", "x", "y", "z", "xu", "yu", "zu", "ix", "iy", "iz", "quatw", "quati", "quatj", "quatk", "shapex", "shapey", "shapez", "vx", "vy", "vz",
-    "fx", "fy", "fz", "tqx", "tqy", "tqz", "angmomx", "angmomy", "angmomz", "mass",
+    "id", "type", "x", "y", "z", "xu", "yu", "zu", "ix", "iy", "iz", "quatw", "quati", "quatj", "quatk", "shapex", "shapey", "shapez",
+    "vx", "vy", "vz", "fx", "fy", "fz", "tqx", "tqy", "tqz", "angmomx", "angmomy", "angmomz", "mass",
 ];
 
 /// Check every value of a parsed configuration; returns all problems found.
@@ -430,7 +430,11 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
         p.positive("system.lattice.density", l.density);
         let dmax = l.diameters.iter().cloned().fold(0.0, f64::max);
         if l.spacing.is_finite() && l.spacing > 0.0 && l.spacing <= dmax && l.orientation == Orientation::Random {
-            p.push("system.lattice.spacing", l.spacing, format!("must exceed the largest diameter {dmax} µm so randomly oriented particles cannot overlap"));
+            p.push(
+                "system.lattice.spacing",
+                l.spacing,
+                format!("must exceed the largest diameter {dmax} µm so randomly oriented particles cannot overlap"),
+            );
         }
     }
     if let Some(v) = &s.velocity {
@@ -473,7 +477,9 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
         for (t, w, name) in [(cf.types[0], cf.well_i, "well_i"), (cf.types[1], cf.well_j, "well_j")] {
             let path = format!("interaction.coeff[{n}].{name}");
             match wells.iter().find(|(tt, _, _)| *tt == t) {
-                Some((_, w0, p0)) if *w0 != w => p.push(path, format!("{w:?}"), format!("type {t} already has wells {w0:?} from {p0}; a type has one set of wells")),
+                Some((_, w0, p0)) if *w0 != w => {
+                    p.push(path, format!("{w:?}"), format!("type {t} already has wells {w0:?} from {p0}; a type has one set of wells"))
+                }
                 Some(_) => {}
                 None => wells.push((t, w, path)),
             }

@@ -27,7 +27,8 @@ fn strip(line: &str) -> &str {
     line.split('#').next().unwrap_or("").trim()
 }
 
-const SECTIONS: &[&str] = &["Atoms", "Velocities", "Ellipsoids", "Masses", "Bonds", "Angles", "Dihedrals", "Impropers", "Pair Coeffs", "PairIJ Coeffs"];
+const SECTIONS: &[&str] =
+    &["Atoms", "Velocities", "Ellipsoids", "Masses", "Bonds", "Angles", "Dihedrals", "Impropers", "Pair Coeffs", "PairIJ Coeffs"];
 
 /// Read a LAMMPS data file into a system.
 pub fn read(path: &Path) -> Result<System> {
@@ -48,7 +49,8 @@ pub fn parse(text: &str, path: &Path) -> Result<System> {
         }
         Ok(v)
     };
-    let int = |s: &str, ln: usize, what: &str| -> Result<i64> { s.parse().map_err(|_| rd.err(ln, format!("{what}: `{s}` is not an integer"))) };
+    let int =
+        |s: &str, ln: usize, what: &str| -> Result<i64> { s.parse().map_err(|_| rd.err(ln, format!("{what}: `{s}` is not an integer"))) };
     // header: from line 2 until the first section keyword
     let mut k = 1;
     while k < lines.len() {
@@ -156,7 +158,10 @@ pub fn parse(text: &str, path: &Path) -> Result<System> {
                 for (ln, l) in body {
                     let w: Vec<&str> = l.split_whitespace().collect();
                     if w.len() != 7 && w.len() != 10 {
-                        return Err(rd.err(ln, format!("Atoms line has {} fields; expected `id type ellipsoidflag density x y z [ix iy iz]`", w.len())));
+                        return Err(rd.err(
+                            ln,
+                            format!("Atoms line has {} fields; expected `id type ellipsoidflag density x y z [ix iy iz]`", w.len()),
+                        ));
                     }
                     let id = int(w[0], ln, "atom id")?;
                     if id <= 0 {
@@ -168,7 +173,9 @@ pub fn parse(text: &str, path: &Path) -> Result<System> {
                     }
                     let flag = int(w[2], ln, "ellipsoidflag")?;
                     if flag != 1 {
-                        return Err(rd.err(ln, format!("ellipsoidflag {flag}: only ellipsoids (flag 1) are supported, not point particles")));
+                        return Err(
+                            rd.err(ln, format!("ellipsoidflag {flag}: only ellipsoids (flag 1) are supported, not point particles"))
+                        );
                     }
                     let density = num(w[3], ln, "density")?;
                     if density <= 0.0 {
@@ -190,7 +197,10 @@ pub fn parse(text: &str, path: &Path) -> Result<System> {
                 for (ln, l) in body {
                     let w: Vec<&str> = l.split_whitespace().collect();
                     if w.len() != 8 {
-                        return Err(rd.err(ln, format!("Ellipsoids line has {} fields; expected `id shapex shapey shapez quatw quati quatj quatk`", w.len())));
+                        return Err(rd.err(
+                            ln,
+                            format!("Ellipsoids line has {} fields; expected `id shapex shapey shapez quatw quati quatj quatk`", w.len()),
+                        ));
                     }
                     let id = int(w[0], ln, "atom id")? as u64;
                     let shape = DVec3::new(num(w[1], ln, "shapex")?, num(w[2], ln, "shapey")?, num(w[3], ln, "shapez")?);

@@ -66,9 +66,12 @@ impl Model {
                         if table[i * nt + j].is_none() {
                             match (table[i * nt + i], table[j * nt + j]) {
                                 (Some(a), Some(b)) => {
-                                    table[i * nt + j] = Some(GbPairCoeff { epsilon: (a.epsilon * b.epsilon).sqrt(), sigma: (a.sigma * b.sigma).sqrt() })
+                                    table[i * nt + j] =
+                                        Some(GbPairCoeff { epsilon: (a.epsilon * b.epsilon).sqrt(), sigma: (a.sigma * b.sigma).sqrt() })
                                 }
-                                _ => return Err(bad(format!("no coefficients for types [{}, {}] and none to mix them from", i + 1, j + 1))),
+                                _ => {
+                                    return Err(bad(format!("no coefficients for types [{}, {}] and none to mix them from", i + 1, j + 1)))
+                                }
                             }
                         }
                     }
@@ -77,7 +80,9 @@ impl Model {
                     .iter()
                     .enumerate()
                     .map(|(t, s)| {
-                        wells[t].map(|w| GbType { radii: s.radii, wells: w }).ok_or_else(|| bad(format!("type {} has no well depths", t + 1)))
+                        wells[t]
+                            .map(|w| GbType { radii: s.radii, wells: w })
+                            .ok_or_else(|| bad(format!("type {} has no well depths", t + 1)))
                     })
                     .collect::<Result<_>>()?;
                 let coeff = table.into_iter().map(|c| c.expect("filled")).collect();
@@ -145,7 +150,7 @@ impl Simulation {
         let model = Model::from_config(&config.interaction, &system.species)?;
         let nl = NeighborList::new(model.cutoff(), config.neighbor.skin);
         let t = &config.thermostat;
-        let thermostat = (t.kind == ThermostatKind::Langevin).then(|| Langevin {
+        let thermostat = (t.kind == ThermostatKind::Langevin).then_some(Langevin {
             temperature: t.temperature,
             damp_trans: t.damp_trans,
             damp_rot: t.damp_rot,
@@ -204,7 +209,12 @@ impl Simulation {
         let limit = 0.25 * self.system.domain.len.min_element();
         let dt = self.dt;
         let bad = (0..p.len()).into_par_iter().with_min_len(1024).find_first(|&k| {
-            !(p.x[k].is_finite() && p.v[k].is_finite() && p.f[k].is_finite() && p.torque[k].is_finite() && p.angmom[k].is_finite() && p.q[k].norm_sq().is_finite())
+            !(p.x[k].is_finite()
+                && p.v[k].is_finite()
+                && p.f[k].is_finite()
+                && p.torque[k].is_finite()
+                && p.angmom[k].is_finite()
+                && p.q[k].norm_sq().is_finite())
                 || p.v[k].length() * dt > limit
         });
         if let Some(k) = bad {
@@ -215,7 +225,11 @@ impl Simulation {
             } else if !p.v[k].is_finite() || !p.angmom[k].is_finite() {
                 format!("has a non-finite velocity {:?} / angular momentum {:?}", p.v[k], p.angmom[k])
             } else {
-                format!("moved {:.3} µm in one step (speed {:.3e} µm/µs): the time step is too large or particles overlap", p.v[k].length() * dt, p.v[k].length())
+                format!(
+                    "moved {:.3} µm in one step (speed {:.3e} µm/µs): the time step is too large or particles overlap",
+                    p.v[k].length() * dt,
+                    p.v[k].length()
+                )
             };
             return Err(Error::Unstable { step: self.system.step, particle: p.id[k], what });
         }
