@@ -525,6 +525,12 @@ mod tests {
     }
 
     #[test]
+    fn quickstart_example_is_the_builtin_default() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/quickstart.toml");
+        assert_eq!(LoadedConfig::from_file(&path, &[]).unwrap().config, LoadedConfig::builtin(&[]).unwrap().config);
+    }
+
+    #[test]
     fn overrides_set_nested_keys_and_typed_values() {
         let c = LoadedConfig::builtin(&["run.steps=2000".into(), "integrator.rotation=richardson".into()]).unwrap();
         assert_eq!(c.config.run.steps, 2000);

@@ -138,8 +138,14 @@ mod tests {
     fn interpenetrating_platelets_are_rejected_by_id() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
         let mut sys = lattice([3, 3, 3], 2.05, Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6), Orientation::Aligned, &mut rng);
-        sys.particles.x[13].z = sys.particles.x[4].z + 0.05; // stacked 0.05 µm apart: gap −0.15
+        // coaxial discs 0.05 µm apart (gap −0.15 µm) are tolerated: above −thickness
+        sys.particles.x[13] = sys.particles.x[4] + DVec3::new(0.0, 0.0, 0.05);
         let mut nl = NeighborList::new(2.5, 0.3);
+        nl.build(&mut sys).unwrap();
+        check_overlaps(&sys, &nl).unwrap();
+        // an edge-on disc pushed 0.3 µm above the centre of a flat one: gap −1.12 µm
+        sys.particles.x[13] = sys.particles.x[4] + DVec3::new(0.0, 0.0, 0.3);
+        sys.particles.q[13] = Quat::from_axis_angle(DVec3::X, std::f64::consts::FRAC_PI_2);
         nl.build(&mut sys).unwrap();
         let e = check_overlaps(&sys, &nl).unwrap_err().to_string();
         assert!(e.contains("particles 5 and 14 overlap"), "{e}");
