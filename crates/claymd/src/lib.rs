@@ -6,6 +6,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod dlvo;
 pub mod error;
 pub mod integrate;
 pub mod interaction;
