@@ -13,7 +13,7 @@
 //! U_B = A_H σ_B⁶ t√b I₈/(360π h^(15/2)), I₈ = √π Γ(15/2)/Γ(8).
 
 use super::surfaces::{DomainPair, SurfacePotentials};
-use super::{Electrolyte, E_CHARGE, EPS0};
+use super::{Electrolyte, EPS0, E_CHARGE};
 use serde::{Deserialize, Serialize};
 
 /// Reference geometry of a domain pair.
@@ -129,7 +129,9 @@ impl DlvoModel {
         let (d1, d2) = p.domains();
         let (psi1, psi2) = (self.psi.of(d1), self.psi.of(d2));
         match g {
-            Geometry::FaceFace => std::f64::consts::PI * self.radius * self.radius * (self.w_edl(psi1, psi2, h) + self.w_vdw(h) + self.w_born(h)),
+            Geometry::FaceFace => {
+                std::f64::consts::PI * self.radius * self.radius * (self.w_edl(psi1, psi2, h) + self.w_vdw(h) + self.w_born(h))
+            }
             Geometry::EdgeFace | Geometry::EdgeEdge => {
                 let b = if g == Geometry::EdgeFace { 2.0 * self.radius } else { self.radius };
                 let t = self.thickness;
@@ -145,7 +147,8 @@ impl DlvoModel {
                     EdlModel::ConstantPotential => t * derjaguin_line(|g| self.w_edl(psi1, psi2, g), h, b, 1.0 / k),
                 };
                 let vdw = -self.hamaker * t * b.sqrt() / (24.0 * h.powf(1.5));
-                let born = self.hamaker * self.sigma_born.powi(6) * t * b.sqrt() * i8_const() / (360.0 * std::f64::consts::PI * h.powf(7.5));
+                let born =
+                    self.hamaker * self.sigma_born.powi(6) * t * b.sqrt() * i8_const() / (360.0 * std::f64::consts::PI * h.powf(7.5));
                 edl + vdw + born
             }
         }

@@ -37,7 +37,8 @@ pub enum DomainPair {
 
 impl DomainPair {
     /// All six pairs in output order.
-    pub const ALL: [DomainPair; 6] = [DomainPair::AfAf, DomainPair::AfSi, DomainPair::SiSi, DomainPair::AfE, DomainPair::SiE, DomainPair::EE];
+    pub const ALL: [DomainPair; 6] =
+        [DomainPair::AfAf, DomainPair::AfSi, DomainPair::SiSi, DomainPair::AfE, DomainPair::SiE, DomainPair::EE];
 
     /// Column label: `Af-Af, Af-Si, Si-Si, Af-E, Si-E, E-E`.
     pub fn label(self) -> &'static str {
