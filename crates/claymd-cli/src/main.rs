@@ -11,6 +11,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 mod bench;
+mod dlvo_cmd;
+mod plot;
 
 /// Particle-scale molecular dynamics of clay platelets (rigid ellipsoids, Gay-Berne-type
 /// potentials, LAMMPS `units micro`: µm, pg, µs, energy 1e-15 J, pressure kPa).
@@ -67,6 +69,10 @@ enum Command {
     },
     /// Measure particle-steps per second on the Gay-Berne disc benchmark
     Bench(bench::BenchArgs),
+    /// Kaolinite DLVO pair energies of the six domain pairs: CSV, PNG and extrema table
+    Dlvo(dlvo_cmd::DlvoArgs),
+    /// Fit the clay potential's radial functions to DLVO and write a parameter file
+    Calibrate(dlvo_cmd::CalibrateArgs),
 }
 
 fn set_threads(n: usize) {
@@ -209,6 +215,8 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
             drive(d, &dir, quiet)
         }
         Command::Bench(args) => bench::run(args),
+        Command::Dlvo(args) => dlvo_cmd::dlvo(args),
+        Command::Calibrate(args) => dlvo_cmd::calibrate_cmd(args),
     }
 }
 

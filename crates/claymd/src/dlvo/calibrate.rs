@@ -301,6 +301,63 @@ pub fn calibrate(model: &DlvoModel, s: &CalibrationSettings) -> Vec<PairFit> {
     DomainPair::ALL.iter().map(|&p| fit_pair(model, p, s)).collect()
 }
 
+/// A clay parameter file (TOML, the format of `[interaction] parameters = FILE` and of the
+/// built-in presets) from a calibration: υ = 0, μ = 1, unit wells, A = 1 and the given
+/// centre cut-off, as the calibration's reference configurations assume.
+pub fn parameter_file(model: &DlvoModel, ph: f64, s: &CalibrationSettings, fits: &[PairFit], cutoff_um: f64) -> String {
+    use crate::io::config::{ClayParamFile, DomainPairConfig, WellsConfig};
+    let mut meta = toml::Table::new();
+    meta.insert("command".into(), format!("claymd calibrate --ph {ph} --salt-mM {}", model.electrolyte.concentration_molar * 1e3).into());
+    meta.insert("ph".into(), ph.into());
+    meta.insert("salt_mM".into(), (model.electrolyte.concentration_molar * 1e3).into());
+    meta.insert("temperature_K".into(), model.electrolyte.temperature.into());
+    meta.insert("epsilon_r".into(), model.electrolyte.epsilon_r.into());
+    meta.insert("hamaker_J".into(), model.hamaker.into());
+    meta.insert("sigma_born_nm".into(), (model.sigma_born * 1e9).into());
+    meta.insert(
+        "psi_mV".into(),
+        toml::Value::Table({
+            let mut t = toml::Table::new();
+            t.insert("Si".into(), (model.psi.si * 1e3).into());
+            t.insert("Af".into(), (model.psi.af * 1e3).into());
+            t.insert("E".into(), (model.psi.e * 1e3).into());
+            t
+        }),
+    );
+    meta.insert("gap".into(), "berne-pechukas".into());
+    meta.insert("settings".into(), toml::Value::try_from(s).expect("settings serialise"));
+    let file = ClayParamFile {
+        calibration: Some(meta),
+        upsilon: 0.0,
+        mu: 1.0,
+        a_exp: 1.0,
+        cutoff: cutoff_um,
+        wells: WellsConfig::default(),
+        domain_pair: fits
+            .iter()
+            .map(|f| {
+                let p = f.params;
+                DomainPairConfig {
+                    pair: f.pair.label().into(),
+                    gamma_sb: p.gamma_sb,
+                    sigma: p.sigma,
+                    c12: p.c12,
+                    c6: p.c6,
+                    c3: p.c3,
+                    h_th: p.h_th,
+                    a_q: p.a_q,
+                    b_q: p.b_q,
+                    c_q: p.c_q,
+                }
+            })
+            .collect(),
+    };
+    format!(
+        "# claymd clay parameters for kaolinite at pH {ph}, calibrated to DLVO (SPEC §3.5).\n# Regenerate with: claymd calibrate --ph {ph} --out DIR\n# Units: µm and 1e-15 J (a_q in 1e-15 J/µm², b_q in 1e-15 J/µm).\n{}",
+        toml::to_string(&file).expect("parameter file serialises")
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -325,6 +382,17 @@ mod tests {
         let (u_th, _) = RadialParams { h_th: 0.0, ..p }.eval(0.0005);
         assert!((u_th + 1.6747).abs() < 1e-3, "U(0.5 nm) = {u_th}");
         assert!((p.core_stiffness_n_per_m() - 1.81e4).abs() < 100.0);
+    }
+
+    #[test]
+    fn shipped_presets_equal_what_calibrate_produces() {
+        for (ph, name) in [(4.0, "kaolinite-ph4"), (8.0, "kaolinite-ph8")] {
+            let model = DlvoModel::kaolinite(ph);
+            let s = CalibrationSettings::default();
+            let text = parameter_file(&model, ph, &s, &calibrate(&model, &s), 2.25);
+            let shipped = crate::io::config::CLAY_PRESETS.iter().find(|(n, _)| *n == name).unwrap().1;
+            assert!(text == shipped, "{name} differs from `claymd calibrate --ph {ph}`: regenerate it (see docs/clay.md)");
+        }
     }
 
     #[test]

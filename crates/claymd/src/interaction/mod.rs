@@ -6,6 +6,7 @@
 //! parallel over particles and sums every particle's pair terms in ascending partner order,
 //! so results are bitwise identical for any thread count and any neighbour-list schedule.
 
+pub mod clay;
 pub mod gay_berne;
 
 use crate::math::{DVec3, Quat};
@@ -26,6 +27,9 @@ pub struct PairTerms {
     pub torque_i: DVec3,
     /// torque on j (lab frame)
     pub torque_j: DVec3,
+    /// association weights (face–face, edge–face, edge–edge) when the pair counts as
+    /// associated (clay: gap ≤ h_assoc), else zero; they sum to 1 for an associated pair
+    pub assoc: [f64; 3],
 }
 
 /// A pair potential between rigid bodies.
@@ -52,6 +56,8 @@ pub struct PairSums {
     pub virial: [f64; 9],
     /// pairs inside the cut-off
     pub interacting: u64,
+    /// summed association weights (ff, ef, ee)
+    pub assoc: [f64; 3],
 }
 
 impl std::ops::Add for PairSums {
@@ -62,6 +68,9 @@ impl std::ops::Add for PairSums {
             self.virial[k] += o.virial[k];
         }
         self.interacting += o.interacting;
+        for k in 0..3 {
+            self.assoc[k] += o.assoc[k];
+        }
         self
     }
 }
@@ -123,6 +132,9 @@ fn first_pass<I: PairInteraction>(c: &Ctx<'_, I>, lo: usize, hi: usize, slots: &
                         }
                     }
                     sums.interacting += 1;
+                    for a in 0..3 {
+                        sums.assoc[a] += t.assoc[a];
+                    }
                 }
                 None => *slot = Slot::default(),
             }

@@ -89,26 +89,136 @@ pub enum InteractionKind {
     /// LAMMPS `pair_style gayberne`
     #[serde(rename = "gay-berne")]
     GayBerne,
+    /// the three-domain clay potential (SPEC §2)
+    #[serde(rename = "clay")]
+    Clay,
 }
 
-/// `[interaction]`.
+/// `[interaction]`. Which keys apply depends on `kind`; `validate` names any that do not.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InteractionConfig {
-    /// `gay-berne`
+    /// `gay-berne` or `clay`
     pub kind: InteractionKind,
-    /// γ: shift of the radial function
-    pub gamma: f64,
+    /// γ: shift of the radial function (gay-berne)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma: Option<f64>,
     /// υ: exponent of η
-    pub upsilon: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub upsilon: Option<f64>,
     /// μ: exponent of χ
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu: Option<f64>,
+    /// centre–centre cut-off (µm)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cutoff: Option<f64>,
+    /// `pair_coeff` lines (gay-berne)
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub coeff: Vec<CoeffConfig>,
+    /// built-in clay parameter set: `kaolinite-ph4` or `kaolinite-ph8` (clay)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
+    /// clay parameter file written by `claymd calibrate`, relative to this config (clay)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parameters: Option<PathBuf>,
+    /// A: exponent of the face weights w = (cos²θ)^A (clay)
+    #[serde(default, rename = "A", skip_serializing_if = "Option::is_none")]
+    pub a_exp: Option<f64>,
+    /// relative well depths per domain (clay)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wells: Option<WellsConfig>,
+    /// radial functions per domain pair (clay)
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub domain_pair: Vec<DomainPairConfig>,
+    /// `exact` (default) or `reference` forces and torques (clay)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forces: Option<crate::interaction::clay::ForceModel>,
+    /// `berne-pechukas` (default) or `exact` gap (clay)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gap: Option<crate::interaction::clay::GapModel>,
+    /// gap up to which a pair counts as associated (µm; default 0.02 = 20 nm) (clay)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub h_assoc: Option<f64>,
+}
+
+/// `[interaction.wells]`: relative well depths [ε_a, ε_b, ε_c] per domain.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WellsConfig {
+    /// silica face
+    #[serde(rename = "Si", default = "unit3")]
+    pub si: [f64; 3],
+    /// alumina face (must equal `Si`)
+    #[serde(rename = "Af", default = "unit3")]
+    pub af: [f64; 3],
+    /// edge (kept for the reference code's parameter layout; χ uses the face wells)
+    #[serde(rename = "E", default = "unit3")]
+    pub e: [f64; 3],
+}
+
+impl Default for WellsConfig {
+    fn default() -> Self {
+        WellsConfig { si: unit3(), af: unit3(), e: unit3() }
+    }
+}
+
+fn unit3() -> [f64; 3] {
+    [1.0; 3]
+}
+
+/// `[[interaction.domain_pair]]`: one radial function with the reference code's names
+/// (`gammasb sigma cfa cfb cfc h_th a_q b_q c_q` → `gamma_sb sigma c12 c6 c3 h_th a_q b_q c_q`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainPairConfig {
+    /// `Af-Af`, `Af-Si`, `Si-Si`, `Af-E`, `Si-E` or `E-E`
+    pub pair: String,
+    /// γ_sb
+    pub gamma_sb: f64,
+    /// σ (µm)
+    pub sigma: f64,
+    /// C12 (1e-15 J)
+    pub c12: f64,
+    /// C6 (1e-15 J)
+    pub c6: f64,
+    /// C3 (1e-15 J)
+    pub c3: f64,
+    /// start of the quadratic core (µm)
+    pub h_th: f64,
+    /// core a_q (1e-15 J/µm²)
+    pub a_q: f64,
+    /// core b_q (1e-15 J/µm)
+    pub b_q: f64,
+    /// core c_q (1e-15 J)
+    pub c_q: f64,
+}
+
+/// A clay parameter file (`claymd calibrate` output, and the built-in presets).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClayParamFile {
+    /// how the parameters were made (informational)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calibration: Option<toml::Table>,
+    /// υ
+    pub upsilon: f64,
+    /// μ
     pub mu: f64,
+    /// A
+    #[serde(rename = "A")]
+    pub a_exp: f64,
     /// centre–centre cut-off (µm)
     pub cutoff: f64,
-    /// `pair_coeff` lines
+    /// well depths
     #[serde(default)]
-    pub coeff: Vec<CoeffConfig>,
+    pub wells: WellsConfig,
+    /// radial functions
+    pub domain_pair: Vec<DomainPairConfig>,
 }
+
+/// Built-in clay presets: (name, parameter-file text).
+pub const CLAY_PRESETS: &[(&str, &str)] =
+    &[("kaolinite-ph4", include_str!("../presets/kaolinite-ph4.toml")), ("kaolinite-ph8", include_str!("../presets/kaolinite-ph8.toml"))];
 
 /// `[[interaction.coeff]]`: LAMMPS `pair_coeff I J ε σ εia εib εic εja εjb εjc`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -348,9 +458,17 @@ impl LoadedConfig {
         } else {
             Config::deserialize(toml::Value::Table(table)).map_err(|e| parse_err(format!("after --set: {e}")))?
         };
+        let mut config = config;
         let problems = validate(&config);
         if !problems.is_empty() {
             return Err(Error::ConfigInvalid { path: origin.to_string(), problems });
+        }
+        if config.interaction.kind == InteractionKind::Clay {
+            resolve_clay_source(&mut config.interaction, base_dir)?;
+            let problems = validate_clay_tables(&config.interaction);
+            if !problems.is_empty() {
+                return Err(Error::ConfigInvalid { path: origin.to_string(), problems });
+            }
         }
         Ok(LoadedConfig { config, base_dir: base_dir.to_path_buf(), origin: origin.to_string(), name: name.to_string() })
     }
@@ -408,45 +526,41 @@ pub const DUMP_COLUMNS: &[&str] = &[
     "vx", "vy", "vz", "fx", "fy", "fz", "tqx", "tqy", "tqz", "angmomx", "angmomy", "angmomz", "mass",
 ];
 
-/// Check every value of a parsed configuration; returns all problems found.
-pub fn validate(c: &Config) -> Vec<ConfigProblem> {
-    let mut p = Problems(Vec::new());
-    let s = &c.system;
-    match (&s.data, &s.lattice) {
-        (None, None) => p.push("system", "(neither)", "give `data` (a LAMMPS data file) or `[system.lattice]`"),
-        (Some(_), Some(_)) => p.push("system", "(both)", "give either `data` or `[system.lattice]`, not both"),
-        _ => {}
-    }
-    if let Some(l) = &s.lattice {
-        for (k, &n) in l.n.iter().enumerate() {
-            if !(1..=1000).contains(&n) {
-                p.push(format!("system.lattice.n[{k}]"), n, "must be in [1, 1000]");
-            }
-        }
-        p.positive("system.lattice.spacing", l.spacing);
-        for (k, &d) in l.diameters.iter().enumerate() {
-            p.positive(&format!("system.lattice.diameters[{k}]"), d);
-        }
-        p.positive("system.lattice.density", l.density);
-        let dmax = l.diameters.iter().cloned().fold(0.0, f64::max);
-        if l.spacing.is_finite() && l.spacing > 0.0 && l.spacing <= dmax && l.orientation == Orientation::Random {
-            p.push(
-                "system.lattice.spacing",
-                l.spacing,
-                format!("must exceed the largest diameter {dmax} µm so randomly oriented particles cannot overlap"),
-            );
+fn validate_gay_berne(i: &InteractionConfig, p: &mut Problems) {
+    for (key, v) in [("gamma", i.gamma), ("upsilon", i.upsilon), ("mu", i.mu), ("cutoff", i.cutoff)] {
+        if v.is_none() {
+            p.push(format!("interaction.{key}"), "(missing)", "required for kind = \"gay-berne\"");
         }
     }
-    if let Some(v) = &s.velocity {
-        p.range("system.velocity.temperature", v.temperature, 0.0, 1e6);
+    let clay_only = [
+        ("preset", i.preset.is_some()),
+        ("parameters", i.parameters.is_some()),
+        ("A", i.a_exp.is_some()),
+        ("wells", i.wells.is_some()),
+        ("domain_pair", !i.domain_pair.is_empty()),
+        ("forces", i.forces.is_some()),
+        ("gap", i.gap.is_some()),
+        ("h_assoc", i.h_assoc.is_some()),
+    ];
+    for (key, given) in clay_only {
+        if given {
+            p.push(format!("interaction.{key}"), "(given)", "only for kind = \"clay\"");
+        }
     }
-    let i = &c.interaction;
-    p.range("interaction.gamma", i.gamma, 0.0, 100.0);
-    p.range("interaction.upsilon", i.upsilon, 0.0, 100.0);
-    if !(i.mu.is_finite() && i.mu > 0.0 && i.mu <= 100.0) {
-        p.push("interaction.mu", i.mu, "must be in (0, 100]");
+    if let Some(g) = i.gamma {
+        p.range("interaction.gamma", g, 0.0, 100.0);
     }
-    p.positive("interaction.cutoff", i.cutoff);
+    if let Some(u) = i.upsilon {
+        p.range("interaction.upsilon", u, 0.0, 100.0);
+    }
+    if let Some(mu) = i.mu {
+        if !(mu.is_finite() && mu > 0.0 && mu <= 100.0) {
+            p.push("interaction.mu", mu, "must be in (0, 100]");
+        }
+    }
+    if let Some(c) = i.cutoff {
+        p.positive("interaction.cutoff", c);
+    }
     if i.coeff.is_empty() {
         p.push("interaction.coeff", "[]", "give at least one [[interaction.coeff]] table (LAMMPS pair_coeff)");
     }
@@ -484,6 +598,172 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
                 None => wells.push((t, w, path)),
             }
         }
+    }
+}
+
+fn validate_clay_keys(i: &InteractionConfig, p: &mut Problems) {
+    if i.gamma.is_some() {
+        p.push("interaction.gamma", "(given)", "only for kind = \"gay-berne\" (the clay potential has γ_sb per domain pair)");
+    }
+    if !i.coeff.is_empty() {
+        p.push("interaction.coeff", "(given)", "only for kind = \"gay-berne\"; the clay potential takes [[interaction.domain_pair]]");
+    }
+    let explicit =
+        i.upsilon.is_some() || i.mu.is_some() || i.a_exp.is_some() || i.cutoff.is_some() || i.wells.is_some() || !i.domain_pair.is_empty();
+    match (&i.preset, &i.parameters, explicit) {
+        (Some(_), Some(_), _) => {
+            p.push("interaction.parameters", "(given with preset)", "give one of preset, parameters or explicit tables")
+        }
+        (Some(_), None, true) | (None, Some(_), true) => p.push(
+            "interaction",
+            "(preset or parameters with explicit upsilon/mu/A/cutoff/wells/domain_pair)",
+            "give one of preset, parameters or explicit tables",
+        ),
+        (None, None, false) => p.push(
+            "interaction.preset",
+            "(missing)",
+            "give preset = \"kaolinite-ph4\" | \"kaolinite-ph8\", parameters = FILE, or explicit tables",
+        ),
+        _ => {}
+    }
+    if let Some(name) = &i.preset {
+        if !CLAY_PRESETS.iter().any(|(n, _)| n == name) {
+            p.push(
+                "interaction.preset",
+                format!("\"{name}\""),
+                format!("must be one of {}", CLAY_PRESETS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")),
+            );
+        }
+    }
+    if let Some(h) = i.h_assoc {
+        p.range("interaction.h_assoc", h, 0.0, 10.0);
+    }
+    if i.gap == Some(crate::interaction::clay::GapModel::Exact) {
+        p.push("interaction.gap", "\"exact\"", "not implemented yet: only \"berne-pechukas\" (the paper's gap) is available");
+    }
+}
+
+/// Replace `preset` / `parameters` by the explicit tables they hold.
+fn resolve_clay_source(i: &mut InteractionConfig, base_dir: &Path) -> Result<()> {
+    let (text, origin) = if let Some(name) = &i.preset {
+        let text = CLAY_PRESETS.iter().find(|(n, _)| n == name).map(|(_, t)| t.to_string()).expect("validated preset");
+        (text, format!("<preset {name}>"))
+    } else if let Some(path) = &i.parameters {
+        let full = if path.is_absolute() { path.clone() } else { base_dir.join(path) };
+        (std::fs::read_to_string(&full).map_err(|e| Error::io(&full, e))?, full.display().to_string())
+    } else {
+        return Ok(());
+    };
+    let f: ClayParamFile =
+        toml::from_str(&text).map_err(|e: toml::de::Error| Error::ConfigParse { path: origin, message: e.to_string() })?;
+    i.preset = None;
+    i.parameters = None;
+    i.upsilon = Some(f.upsilon);
+    i.mu = Some(f.mu);
+    i.a_exp = Some(f.a_exp);
+    i.cutoff = Some(f.cutoff);
+    i.wells = Some(f.wells);
+    i.domain_pair = f.domain_pair;
+    Ok(())
+}
+
+/// Check the explicit clay tables (after presets and parameter files are resolved).
+pub fn validate_clay_tables(i: &InteractionConfig) -> Vec<ConfigProblem> {
+    let mut p = Problems(Vec::new());
+    match i.upsilon {
+        Some(u) => p.range("interaction.upsilon", u, 0.0, 100.0),
+        None => p.push("interaction.upsilon", "(missing)", "required"),
+    }
+    match i.mu {
+        Some(mu) if !(mu.is_finite() && mu > 0.0 && mu <= 100.0) => p.push("interaction.mu", mu, "must be in (0, 100]"),
+        None => p.push("interaction.mu", "(missing)", "required"),
+        _ => {}
+    }
+    match i.a_exp {
+        Some(a) => p.range("interaction.A", a, 0.5, 100.0),
+        None => p.push("interaction.A", "(missing)", "required (A ≥ ½ keeps the weight gradient finite edge-on)"),
+    }
+    match i.cutoff {
+        Some(c) => p.positive("interaction.cutoff", c),
+        None => p.push("interaction.cutoff", "(missing)", "required"),
+    }
+    let w = i.wells.clone().unwrap_or_default();
+    for (name, v) in [("Si", w.si), ("Af", w.af), ("E", w.e)] {
+        for (k, &e) in v.iter().enumerate() {
+            p.positive(&format!("interaction.wells.{name}[{k}]"), e);
+        }
+    }
+    if w.si != w.af {
+        p.push(
+            "interaction.wells.Af",
+            format!("{:?}", w.af),
+            format!("must equal interaction.wells.Si = {:?}: the face type switches as a platelet turns edge-on, and different wells would make U jump (SPEC §2.3)", w.si),
+        );
+    }
+    let mut seen = Vec::new();
+    for (n, d) in i.domain_pair.iter().enumerate() {
+        let base = format!("interaction.domain_pair[{n}]");
+        match crate::dlvo::DomainPair::from_label(&d.pair) {
+            None => p.push(format!("{base}.pair"), format!("\"{}\"", d.pair), "must be one of Af-Af, Af-Si, Si-Si, Af-E, Si-E, E-E"),
+            Some(dp) if seen.contains(&dp) => p.push(format!("{base}.pair"), format!("\"{}\"", d.pair), "given twice"),
+            Some(dp) => seen.push(dp),
+        }
+        p.positive(&format!("{base}.sigma"), d.sigma);
+        p.range(&format!("{base}.gamma_sb"), d.gamma_sb, 0.0, 1e6);
+        p.range(&format!("{base}.h_th"), d.h_th, -10.0, 10.0);
+        for (k, v) in [("c12", d.c12), ("c6", d.c6), ("c3", d.c3), ("a_q", d.a_q), ("b_q", d.b_q), ("c_q", d.c_q)] {
+            if !v.is_finite() {
+                p.push(format!("{base}.{k}"), v, "must be finite");
+            }
+        }
+        if d.h_th + d.gamma_sb * d.sigma <= 0.0 {
+            p.push(format!("{base}.h_th"), d.h_th, "h_th + γ_sb σ must be > 0 so that ϱ stays finite above the core");
+        }
+    }
+    for dp in crate::dlvo::DomainPair::ALL {
+        if !seen.contains(&dp) {
+            p.push("interaction.domain_pair", format!("(no {})", dp.label()), "all six domain pairs are needed");
+        }
+    }
+    p.0
+}
+
+/// Check every value of a parsed configuration; returns all problems found.
+pub fn validate(c: &Config) -> Vec<ConfigProblem> {
+    let mut p = Problems(Vec::new());
+    let s = &c.system;
+    match (&s.data, &s.lattice) {
+        (None, None) => p.push("system", "(neither)", "give `data` (a LAMMPS data file) or `[system.lattice]`"),
+        (Some(_), Some(_)) => p.push("system", "(both)", "give either `data` or `[system.lattice]`, not both"),
+        _ => {}
+    }
+    if let Some(l) = &s.lattice {
+        for (k, &n) in l.n.iter().enumerate() {
+            if !(1..=1000).contains(&n) {
+                p.push(format!("system.lattice.n[{k}]"), n, "must be in [1, 1000]");
+            }
+        }
+        p.positive("system.lattice.spacing", l.spacing);
+        for (k, &d) in l.diameters.iter().enumerate() {
+            p.positive(&format!("system.lattice.diameters[{k}]"), d);
+        }
+        p.positive("system.lattice.density", l.density);
+        let dmax = l.diameters.iter().cloned().fold(0.0, f64::max);
+        if l.spacing.is_finite() && l.spacing > 0.0 && l.spacing <= dmax && l.orientation == Orientation::Random {
+            p.push(
+                "system.lattice.spacing",
+                l.spacing,
+                format!("must exceed the largest diameter {dmax} µm so randomly oriented particles cannot overlap"),
+            );
+        }
+    }
+    if let Some(v) = &s.velocity {
+        p.range("system.velocity.temperature", v.temperature, 0.0, 1e6);
+    }
+    let i = &c.interaction;
+    match i.kind {
+        InteractionKind::GayBerne => validate_gay_berne(i, &mut p),
+        InteractionKind::Clay => validate_clay_keys(i, &mut p),
     }
     let dt = c.integrator.timestep;
     if !(dt.is_finite() && dt > 0.0 && dt <= 1.0) {

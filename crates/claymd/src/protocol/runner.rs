@@ -6,8 +6,11 @@
 //! is either appended row by row with flushes (curves, trajectory) or written atomically.
 
 use crate::analysis::{self, Thermo};
+use crate::dlvo::calibrate::RadialParams;
+use crate::dlvo::DomainPair;
 use crate::error::{Error, Result};
 use crate::integrate::{final_integrate, initial_integrate, Langevin, Rotation};
+use crate::interaction::clay::{Clay, ClayParams, ClaySite};
 use crate::interaction::gay_berne::{GayBerne, GbPairCoeff, GbSite, GbType};
 use crate::interaction::{compute_forces, ForceWork, PairSums};
 use crate::io::checkpoint::{self, Checkpoint};
@@ -35,6 +38,58 @@ pub enum Model {
         /// force-loop buffers
         work: ForceWork<GbSite>,
     },
+    /// the three-domain clay potential
+    Clay {
+        /// the potential
+        pot: Clay,
+        /// force-loop buffers
+        work: ForceWork<ClaySite>,
+    },
+}
+
+/// The clay potential from resolved `[interaction]` tables (validated beforehand).
+pub fn clay_from_config(c: &InteractionConfig, species: &[Species]) -> Result<Clay> {
+    for (t, s) in species.iter().enumerate() {
+        if !(s.radii.z < s.radii.x && s.radii.z < s.radii.y) {
+            return Err(Error::Unsupported(format!(
+                "type {}: the clay potential needs platelets whose thin axis is body z (radii {} {} {})",
+                t + 1,
+                s.radii.x,
+                s.radii.y,
+                s.radii.z
+            )));
+        }
+    }
+    let mut radial = [RadialParams { gamma_sb: 0.0, sigma: 1.0, c12: 0.0, c6: 0.0, c3: 0.0, h_th: 0.0, a_q: 0.0, b_q: 0.0, c_q: 0.0 }; 6];
+    for d in &c.domain_pair {
+        let dp = DomainPair::from_label(&d.pair).expect("validated label");
+        let k = DomainPair::ALL.iter().position(|&q| q == dp).expect("listed");
+        radial[k] = RadialParams {
+            gamma_sb: d.gamma_sb,
+            sigma: d.sigma,
+            c12: d.c12,
+            c6: d.c6,
+            c3: d.c3,
+            h_th: d.h_th,
+            a_q: d.a_q,
+            b_q: d.b_q,
+            c_q: d.c_q,
+        };
+    }
+    let wells = c.wells.clone().unwrap_or_default();
+    let params = ClayParams {
+        upsilon: c.upsilon.expect("validated"),
+        mu: c.mu.expect("validated"),
+        a_exp: c.a_exp.expect("validated"),
+        cutoff: c.cutoff.expect("validated"),
+        face_wells: DVec3::from_array(wells.si),
+        radial,
+        forces: c.forces.unwrap_or_default(),
+        gap: c.gap.unwrap_or_default(),
+        h_assoc: c.h_assoc.unwrap_or(0.02),
+    };
+    let radii: Vec<DVec3> = species.iter().map(|s| s.radii).collect();
+    Ok(Clay::new(params, &radii))
 }
 
 impl Model {
@@ -86,8 +141,17 @@ impl Model {
                     })
                     .collect::<Result<_>>()?;
                 let coeff = table.into_iter().map(|c| c.expect("filled")).collect();
-                Ok(Model::GayBerne { pot: GayBerne::new(c.gamma, c.upsilon, c.mu, c.cutoff, &types, coeff)?, work: ForceWork::default() })
+                let pot = GayBerne::new(
+                    c.gamma.expect("validated"),
+                    c.upsilon.expect("validated"),
+                    c.mu.expect("validated"),
+                    c.cutoff.expect("validated"),
+                    &types,
+                    coeff,
+                )?;
+                Ok(Model::GayBerne { pot, work: ForceWork::default() })
             }
+            InteractionKind::Clay => Ok(Model::Clay { pot: clay_from_config(c, species)?, work: ForceWork::default() }),
         }
     }
 
@@ -95,6 +159,7 @@ impl Model {
     pub fn cutoff(&self) -> f64 {
         match self {
             Model::GayBerne { pot, .. } => pot.cutoff_distance(),
+            Model::Clay { pot, .. } => pot.params().cutoff,
         }
     }
 
@@ -102,7 +167,36 @@ impl Model {
     pub fn compute(&mut self, sys: &mut System, nl: &NeighborList) -> PairSums {
         match self {
             Model::GayBerne { pot, work } => compute_forces(pot, sys, nl, work),
+            Model::Clay { pot, work } => compute_forces(pot, sys, nl, work),
         }
+    }
+
+    /// Warnings about settings that are allowed but risky (time step against the stiffest
+    /// core, SPEC §6.3: Δt ≤ (2π/50) √(m_red / k_max), m_red = m/2).
+    pub fn warnings(&self, species: &[Species], dt: f64) -> Vec<String> {
+        let mut w = Vec::new();
+        if let Model::Clay { pot, .. } = self {
+            let p = pot.params();
+            let (k, pair) = p.radial.iter().zip(DomainPair::ALL).map(|(r, d)| (2.0 * r.a_q, d)).fold((0.0, DomainPair::AfAf), |a, b| {
+                if b.0 > a.0 {
+                    b
+                } else {
+                    a
+                }
+            });
+            let m = species.iter().map(|s| s.mass).fold(f64::INFINITY, f64::min);
+            if k > 0.0 {
+                let dt_max = std::f64::consts::TAU / 50.0 * (0.5 * m / k).sqrt();
+                if dt > dt_max {
+                    w.push(format!(
+                        "integrator.timestep = {dt} µs exceeds (2π/50)√(m_red/k_core) = {dt_max:.3e} µs for the stiffest core ({} k = {:.3e} N/m, SPEC §6.3): the run may blow up",
+                        pair.label(),
+                        k * crate::units::STIFFNESS_N_PER_M
+                    ));
+                }
+            }
+        }
+        w
     }
 }
 

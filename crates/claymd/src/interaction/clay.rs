@@ -1,0 +1,263 @@
+//! The three-domain clay potential (Nakamichi model, SPEC §2; reference code
+//! `yn521/LAMMPS_ASPHERE_YN@ver3.7`): a Gay-Berne-based pair energy
+//!
+//! U = η₁₂ χ₁₂ u_gb,  u_gb = w_i w_j U_{αβ}(h) + w_i(1−w_j) U_{αE}(h) + (1−w_i)w_j U_{Eβ}(h)
+//!                          + (1−w_i)(1−w_j) U_{EE}(h),
+//!
+//! with the Berne–Pechukas gap h = r − σ₁₂ (§2.1), face weights w = (cos²θ)^A of the angle
+//! between each platelet normal and the centre line (§2.3), the face type switched by the sign
+//! of n·r̂ (body +z = silica, −z = alumina: α is Si for c_i ≥ 0, β is Af for c_j ≥ 0), the
+//! per-domain-pair radial functions of [`RadialParams`] with their quadratic core (§2.2), and
+//! the η, χ orientation factors of Gay-Berne (§2.4). The pair is skipped beyond the centre
+//! cut-off r_c or when h > r_c − d_e, d_e = (a_i + b_i + a_j + b_j)/2 (§2.7).
+//!
+//! Forces: `exact` gives F = −∇U and τ = −∂U/∂θ (SPEC §2.6, conservative); `reference`
+//! reproduces the reference code, whose weight terms are F_w = −ηχV/r² and
+//! τ_k,w = (ηχ/r³) V × (G_k κ) with V = Σ_k (∂u/∂w_k) w'(c_k)(n_k − c_k r̂) (non-conservative).
+
+use super::{PairInteraction, PairTerms};
+use crate::dlvo::calibrate::RadialParams;
+use crate::dlvo::surfaces::{Domain, DomainPair};
+use crate::math::{DVec3, Quat, Sym3};
+use serde::{Deserialize, Serialize};
+
+/// Force and torque model.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ForceModel {
+    /// exact derivatives of U (conservative; default)
+    #[default]
+    Exact,
+    /// the reference implementation's weight-term forces and torques (SPEC §2.6 fidelity model)
+    Reference,
+}
+
+/// Definition of the gap h.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GapModel {
+    /// Berne–Pechukas h = r − σ₁₂ (as the paper; default)
+    #[default]
+    BernePechukas,
+    /// exact surface gap of the two ellipsoids (SPEC §2.9)
+    Exact,
+}
+
+/// All parameters of the clay potential, in internal units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClayParams {
+    /// υ (η exponent)
+    pub upsilon: f64,
+    /// μ (χ exponent)
+    pub mu: f64,
+    /// A, exponent of the face weights w = (c²)^A (≥ ½)
+    pub a_exp: f64,
+    /// centre–centre cut-off r_c (µm)
+    pub cutoff: f64,
+    /// relative well depths (ε_a, ε_b, ε_c) of the faces (Si = Af)
+    pub face_wells: DVec3,
+    /// radial functions, indexed as [`DomainPair::ALL`]
+    pub radial: [RadialParams; 6],
+    /// force model
+    pub forces: ForceModel,
+    /// gap definition
+    pub gap: GapModel,
+    /// gap below which a pair counts as associated (µm)
+    pub h_assoc: f64,
+}
+
+/// The clay pair interaction for platelets of one or more types (semi-axes per type).
+#[derive(Clone, Debug)]
+pub struct Clay {
+    p: ClayParams,
+    cutsq: f64,
+    ntypes: usize,
+    shape2: Vec<DVec3>,
+    lshape: Vec<f64>,
+    /// gap cut-off r_c − d_e per type pair
+    gap_cut: Vec<f64>,
+    well: DVec3,
+}
+
+/// Per-particle data: shape and well matrices and the normal.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ClaySite {
+    /// G_k = A_kᵀ S_k² A_k
+    pub g: Sym3,
+    /// B_k = A_kᵀ E A_k (face wells)
+    pub b: Sym3,
+    /// platelet normal n_k = R ê_z
+    pub n: DVec3,
+}
+
+fn index(p: DomainPair) -> usize {
+    DomainPair::ALL.iter().position(|&q| q == p).expect("listed")
+}
+
+/// Details of one evaluated pair, for analysis and tests.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClayPairInfo {
+    /// Berne–Pechukas gap (µm)
+    pub h: f64,
+    /// σ₁₂ (µm)
+    pub sigma12: f64,
+    /// η₁₂
+    pub eta: f64,
+    /// χ₁₂
+    pub chi: f64,
+    /// face weights (w_i, w_j)
+    pub w: (f64, f64),
+    /// face domains (α_i, β_j)
+    pub faces: (Domain, Domain),
+    /// u_gb
+    pub u_gb: f64,
+}
+
+impl Clay {
+    /// The potential for particle types with the given semi-axes (each an oblate platelet whose
+    /// normal is body z).
+    pub fn new(p: ClayParams, radii: &[DVec3]) -> Self {
+        let ntypes = radii.len();
+        let mut gap_cut = vec![0.0; ntypes * ntypes];
+        for i in 0..ntypes {
+            for j in 0..ntypes {
+                gap_cut[i * ntypes + j] = p.cutoff - 0.5 * (radii[i].x + radii[i].y + radii[j].x + radii[j].y);
+            }
+        }
+        let mu = p.mu;
+        Clay {
+            cutsq: p.cutoff * p.cutoff,
+            ntypes,
+            shape2: radii.iter().map(|r| *r * *r).collect(),
+            lshape: radii.iter().map(|r| (r.x * r.y + r.z * r.z) * (r.x * r.y).sqrt()).collect(),
+            gap_cut,
+            well: DVec3::new(p.face_wells.x.powf(-1.0 / mu), p.face_wells.y.powf(-1.0 / mu), p.face_wells.z.powf(-1.0 / mu)),
+            p,
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ClayParams {
+        &self.p
+    }
+
+    /// Gap cut-off r_c − d_e for a type pair (µm).
+    pub fn gap_cutoff(&self, ki: u32, kj: u32) -> f64 {
+        self.gap_cut[ki as usize * self.ntypes + kj as usize]
+    }
+
+    #[inline(always)]
+    fn weight(&self, c: f64) -> (f64, f64) {
+        if self.p.a_exp == 1.0 {
+            (c * c, 2.0 * c)
+        } else {
+            let a = self.p.a_exp;
+            let ac = c.abs();
+            ((c * c).powf(a), 2.0 * a * ac.powf(2.0 * a - 1.0) * c.signum())
+        }
+    }
+
+    /// Full evaluation with the pair's details, or `None` when the gap exceeds `gap_cut`.
+    /// The gap is computed first (G⁻¹ only), so pairs beyond the gap cut-off cost little.
+    #[inline(always)]
+    pub fn evaluate(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3, gap_cut: f64) -> Option<(PairTerms, ClayPairInfo)> {
+        let rsq = r.length_squared();
+        let rlen = rsq.sqrt();
+        let rinv = 1.0 / rlen;
+        let rhat = r * rinv;
+        let g12 = si.g.add(&sj.g);
+        let (ginv, det_g) = g12.inverse_det();
+        let kappa = ginv.mul_vec(r);
+        let sigma12 = 1.0 / (0.5 * kappa.dot(rhat) * rinv).sqrt();
+        let h = rlen - sigma12;
+        if h > gap_cut {
+            return None;
+        }
+
+        // face weights and domains
+        let ci = si.n.dot(rhat);
+        let cj = sj.n.dot(rhat);
+        let (wi, wpi) = self.weight(ci);
+        let (wj, wpj) = self.weight(cj);
+        let alpha = if ci >= 0.0 { Domain::Si } else { Domain::Af };
+        let beta = if cj >= 0.0 { Domain::Af } else { Domain::Si };
+        let rad = |a: Domain, b: Domain| self.p.radial[index(DomainPair::of(a, b))].eval(h);
+        let (u_ab, d_ab) = rad(alpha, beta);
+        let (u_ae, d_ae) = rad(alpha, Domain::E);
+        let (u_eb, d_eb) = rad(Domain::E, beta);
+        let (u_ee, d_ee) = rad(Domain::E, Domain::E);
+        let (fi, fj) = (1.0 - wi, 1.0 - wj);
+        let u = wi * wj * u_ab + wi * fj * u_ae + fi * wj * u_eb + fi * fj * u_ee;
+        let du = wi * wj * d_ab + wi * fj * d_ae + fi * wj * d_eb + fi * fj * d_ee;
+        let du_dwi = wj * u_ab + fj * u_ae - wj * u_eb - fj * u_ee;
+        let du_dwj = wi * u_ab - wi * u_ae + fi * u_eb - fi * u_ee;
+
+        // η and χ
+        let eta_base = 2.0 * self.lshape[ki as usize] * self.lshape[kj as usize] / det_g;
+        let eta = if self.p.upsilon == 0.0 { 1.0 } else { eta_base.powf(0.5 * self.p.upsilon) };
+        let (binv, _) = si.b.add(&sj.b).inverse_det();
+        let iota = binv.mul_vec(r);
+        let chi_base = 2.0 * iota.dot(rhat) * rinv;
+        let (chi, dchi_pref) = if self.p.mu == 1.0 {
+            (chi_base, 4.0 / rsq)
+        } else {
+            (chi_base.powf(self.p.mu), 4.0 * self.p.mu * chi_base.powf(self.p.mu - 1.0) / rsq)
+        };
+        let ec = eta * chi;
+
+        let hs = sigma12 * sigma12 * sigma12 * 0.5 / rsq;
+        let dh_dr = rhat + hs * (kappa - kappa.dot(rhat) * rhat);
+        let dchi_dr = dchi_pref * (iota - iota.dot(rhat) * rhat);
+        let vi = du_dwi * wpi * (si.n - ci * rhat);
+        let vj = du_dwj * wpj * (sj.n - cj * rhat);
+        let v = vi + vj;
+        let weight_force = match self.p.forces {
+            ForceModel::Exact => ec * rinv * v,
+            ForceModel::Reference => -ec * rinv * rinv * v,
+        };
+        let force_i = ec * du * dh_dr + weight_force + u * eta * dchi_dr;
+
+        let torque = |sk: &ClaySite, du_dwk: f64, wpk: f64| -> DVec3 {
+            let gk = sk.g.mul_vec(kappa);
+            let dh = hs * kappa.cross(gk);
+            let dchi = dchi_pref * iota.cross(sk.b.mul_vec(iota));
+            let mut t = -ec * du * dh - u * eta * dchi;
+            t += match self.p.forces {
+                ForceModel::Exact => -ec * du_dwk * wpk * sk.n.cross(rhat),
+                ForceModel::Reference => ec * rinv * rinv * rinv * v.cross(gk),
+            };
+            if self.p.upsilon != 0.0 {
+                t -= u * chi * self.p.upsilon * eta * sk.g.commutator_axial(&ginv);
+            }
+            t
+        };
+        let assoc = if h <= self.p.h_assoc { [wi * wj, wi * fj + fi * wj, fi * fj] } else { [0.0; 3] };
+        let terms = PairTerms { energy: u * ec, force_i, torque_i: torque(si, du_dwi, wpi), torque_j: torque(sj, du_dwj, wpj), assoc };
+        Some((terms, ClayPairInfo { h, sigma12, eta, chi, w: (wi, wj), faces: (alpha, beta), u_gb: u }))
+    }
+}
+
+impl PairInteraction for Clay {
+    type Site = ClaySite;
+
+    fn cutoff(&self) -> f64 {
+        self.p.cutoff
+    }
+
+    #[inline]
+    fn site(&self, kind: u32, q: Quat) -> ClaySite {
+        let r = q.to_mat();
+        ClaySite { g: Sym3::rotate_diag(&r, self.shape2[kind as usize]), b: Sym3::rotate_diag(&r, self.well), n: r.z_axis }
+    }
+
+    #[inline]
+    fn pair(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3) -> Option<PairTerms> {
+        let rsq = r.length_squared();
+        if rsq >= self.cutsq {
+            return None;
+        }
+        // the exact Berne–Pechukas gap is the screen: evaluate() returns before χ, η, the
+        // radial functions and the torques when h > r_c − d_e
+        self.evaluate(ki, kj, si, sj, r, self.gap_cutoff(ki, kj)).map(|(t, _)| t)
+    }
+}
