@@ -47,3 +47,75 @@ pub fn gb_disc(n: usize) -> Result<Simulation> {
     sim.setup()?;
     Ok(sim)
 }
+
+/// Configuration text of the dense clay benchmark: `cols × cols` columns of `per_col`
+/// platelets (2.0 × 2.0 × 0.2 µm), lateral spacing 2.05 µm, vertical spacing 0.25 µm
+/// (void ratio ≈ 1.5), tilts ≤ 3°, adjacent columns shifted by half a spacing, pH 8 preset,
+/// centre cut-off 2.25 µm, skin 0.1 µm, Δt = 1e-5 µs. Written as a data file by
+/// [`clay_columns`]; `temperature` sets Gaussian velocities (K).
+pub fn clay_config(temperature: f64) -> String {
+    format!(
+        r#"
+[system]
+data = "columns.data"
+[system.velocity]
+temperature = {temperature}
+seed = 7
+[interaction]
+kind = "clay"
+preset = "kaolinite-ph8"
+[integrator]
+timestep = 0.00001
+[neighbor]
+skin = 0.1
+"#
+    )
+}
+
+/// The column sample of the dense clay benchmark (see [`clay_config`]).
+pub fn clay_columns(cols: usize, per_col: usize, seed: u64) -> crate::system::System {
+    use crate::math::{DVec3, Quat};
+    use crate::system::{Domain, Particles, Species, System};
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+    let (dxy, dz) = (2.05, 0.25);
+    let mut p = Particles::default();
+    let mut id = 1;
+    for i in 0..cols {
+        for j in 0..cols {
+            let shift = if (i + j) % 2 == 1 { 0.5 * dz } else { 0.0 };
+            for k in 0..per_col {
+                let x = DVec3::new((i as f64 + 0.5) * dxy, (j as f64 + 0.5) * dxy, (k as f64 + 0.5) * dz + shift);
+                let phi: f64 = rng.gen::<f64>() * std::f64::consts::TAU;
+                let tilt = rng.gen::<f64>() * 3f64.to_radians();
+                let spin = rng.gen::<f64>() * std::f64::consts::TAU;
+                let q = Quat::from_axis_angle(DVec3::new(phi.cos(), phi.sin(), 0.0), tilt) * Quat::from_axis_angle(DVec3::Z, spin);
+                p.push(id, 0, x, q);
+                id += 1;
+            }
+        }
+    }
+    let len = DVec3::new(cols as f64 * dxy, cols as f64 * dxy, per_col as f64 * dz);
+    System {
+        particles: p,
+        species: vec![Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)],
+        domain: Domain::new(DVec3::ZERO, len),
+        step: 0,
+        time: 0.0,
+    }
+}
+
+/// A set-up simulation of the dense clay benchmark, with optional friction-free overrides.
+pub fn clay_dense(cols: usize, per_col: usize, temperature: f64, overrides: &[String]) -> Result<Simulation> {
+    let dir = std::env::temp_dir().join(format!("claymd-bench-{}-{cols}-{per_col}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| crate::Error::io(&dir, e))?;
+    let sys = clay_columns(cols, per_col, 99);
+    let data = dir.join("columns.data");
+    crate::io::write_atomic(&data, crate::io::lammps_data::write(&sys, "claymd dense clay benchmark").as_bytes())?;
+    let lc = LoadedConfig::from_str(&clay_config(temperature), "<clay bench>", &dir, "clay-bench", overrides)?;
+    let sys = initial_system(&lc)?;
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut sim = Simulation::new(&lc.config, sys)?;
+    sim.setup()?;
+    Ok(sim)
+}
