@@ -158,7 +158,7 @@ pub fn dlvo(a: DlvoArgs) -> Result<ExitCode, claymd::Error> {
 pub struct CalibrateArgs {
     #[command(flatten)]
     dlvo: DlvoArgs,
-    /// gap definition the parameters are for (only berne-pechukas is available)
+    /// gap definition the parameters are for: berne-pechukas (the paper's) or exact
     #[arg(long, default_value = "berne-pechukas")]
     gap: String,
     /// fit rule above the core
@@ -196,11 +196,8 @@ enum Core {
 
 /// `claymd calibrate`.
 pub fn calibrate_cmd(a: CalibrateArgs) -> Result<ExitCode, claymd::Error> {
-    if a.gap != "berne-pechukas" {
-        return Err(claymd::Error::Unsupported(format!(
-            "--gap {}: only berne-pechukas is implemented (the exact-gap variant of SPEC §2.9 is not yet available)",
-            a.gap
-        )));
+    if a.gap != "berne-pechukas" && a.gap != "exact" {
+        return Err(claymd::Error::Unsupported(format!("--gap {}: must be berne-pechukas or exact", a.gap)));
     }
     if !(a.h_th_nm > a.h_v_nm && a.h_th_nm > 0.0 && a.h_th_nm < 30.0) {
         return Err(claymd::Error::Unsupported(format!("--h-th-nm {} must be in (h_v, 30) nm (h_v = {})", a.h_th_nm, a.h_v_nm)));
@@ -222,7 +219,7 @@ pub fn calibrate_cmd(a: CalibrateArgs) -> Result<ExitCode, claymd::Error> {
     std::fs::create_dir_all(out).map_err(|e| claymd::Error::io(out, e))?;
     let fits = calibrate(&m, &s);
     let ph = a.dlvo.ph;
-    write(&out.join(format!("kaolinite-ph{ph}.toml")), &parameter_file(&m, ph, &s, &fits, a.cutoff))?;
+    write(&out.join(format!("kaolinite-ph{ph}.toml")), &parameter_file(&m, ph, &s, &fits, a.cutoff, &a.gap))?;
     let mut csv = String::from(
         "pair,gamma_sb,sigma,c12,c6,c3,h_th,a_q,b_q,c_q,barrier_fit_kT,barrier_target_kT,barrier_fit_nm,barrier_target_nm,well_fit_kT,core_stiffness_N_per_m\n",
     );

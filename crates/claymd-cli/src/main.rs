@@ -178,6 +178,9 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
             }
             seeds.push(c.thermostat.seed);
             let d = Driver::start(&lc, &dir, force, &provenance(seeds))?;
+            for w in d.sim.model.warnings(&d.sim.system.species, d.sim.dt) {
+                eprintln!("warning: {w}");
+            }
             if !quiet {
                 eprintln!(
                     "claymd {}: {} particles, {} pairs in the list, {} steps of {} µs, {} thread(s) → {}",
@@ -198,6 +201,9 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
             let sys = claymd::protocol::runner::initial_system(&lc)?;
             let mut sim = claymd::protocol::runner::Simulation::new(&lc.config, sys)?;
             sim.setup()?;
+            for w in sim.model.warnings(&sim.system.species, sim.dt) {
+                println!("warning: {w}");
+            }
             println!(
                 "{}: valid ({} particles, {} pairs within the cut-off at step 0)",
                 config.display(),

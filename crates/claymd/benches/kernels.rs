@@ -27,6 +27,25 @@ fn pair_kernel(c: &mut Criterion) {
     g.finish();
 }
 
+fn clay_kernel(c: &mut Criterion) {
+    let sim = claymd::bench::clay_dense(5, 40, 300.0, &[]).unwrap();
+    let claymd::protocol::runner::Model::Clay { pot, .. } = &sim.model else { unreachable!() };
+    let q = Quat::from_axis_angle(DVec3::new(0.3, 0.9, 0.0).normalize(), 0.03);
+    let si = pot.site(0, Quat::IDENTITY);
+    let sj = pot.site(0, q);
+    let mut g = c.benchmark_group("clay");
+    g.throughput(Throughput::Elements(1));
+    // inside the centre cut-off but beyond the gap cut-off: the screen (BP gap only)
+    g.bench_function("pair_screened_out", |b| {
+        b.iter(|| pot.pair(0, 0, black_box(&si), black_box(&sj), black_box(DVec3::new(2.05, 0.4, 0.1))))
+    });
+    // a stacked neighbour 50 nm away: full evaluation with forces and torques
+    g.bench_function("pair_evaluated", |b| {
+        b.iter(|| pot.pair(0, 0, black_box(&si), black_box(&sj), black_box(DVec3::new(0.1, 0.05, 0.25))))
+    });
+    g.finish();
+}
+
 fn neighbour_build(c: &mut Criterion) {
     let mut sim = gb_disc(22).unwrap();
     let mut g = c.benchmark_group("neighbor");
@@ -47,5 +66,5 @@ fn whole_step(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, pair_kernel, neighbour_build, whole_step);
+criterion_group!(benches, pair_kernel, clay_kernel, neighbour_build, whole_step);
 criterion_main!(benches);

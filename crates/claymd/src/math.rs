@@ -153,6 +153,21 @@ impl Sym3 {
             + self.xz * (self.xy * self.yz - self.yy * self.xz)
     }
 
+    /// Quadratic form vᵀ adj(M) v and det M, without divisions (adj = cofactor matrix, so
+    /// vᵀ M⁻¹ v = vᵀ adj(M) v / det M).
+    #[inline(always)]
+    pub fn adj_form_det(&self, v: DVec3) -> (f64, f64) {
+        let cxx = self.yy * self.zz - self.yz * self.yz;
+        let cyy = self.xx * self.zz - self.xz * self.xz;
+        let czz = self.xx * self.yy - self.xy * self.xy;
+        let cxy = self.xz * self.yz - self.xy * self.zz;
+        let cxz = self.xy * self.yz - self.xz * self.yy;
+        let cyz = self.xy * self.xz - self.xx * self.yz;
+        let det = self.xx * cxx + self.xy * cxy + self.xz * cxz;
+        let q = cxx * v.x * v.x + cyy * v.y * v.y + czz * v.z * v.z + 2.0 * (cxy * v.x * v.y + cxz * v.x * v.z + cyz * v.y * v.z);
+        (q, det)
+    }
+
     /// Inverse and determinant (cofactor formula; symmetric input gives symmetric output).
     #[inline(always)]
     pub fn inverse_det(&self) -> (Sym3, f64) {

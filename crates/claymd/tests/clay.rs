@@ -3,7 +3,7 @@
 //! momentum balance and NVE energy conservation.
 
 use claymd::dlvo::DomainPair;
-use claymd::interaction::clay::{Clay, ClayParams, ForceModel};
+use claymd::interaction::clay::{Clay, ClayParams, ForceModel, GapModel};
 use claymd::interaction::PairInteraction;
 use claymd::io::config::LoadedConfig;
 use claymd::math::{DVec3, Quat};
@@ -115,7 +115,24 @@ fn exact_forces_and_torques_are_minus_gradient_of_energy() {
         q.a_exp = 0.75;
         q.face_wells = DVec3::new(0.6, 0.8, 1.4);
         check_gradient(&clay(q), 150, 4, 5e-4, 0.25, false);
+        // the exact-gap variant (SPEC §2.9): envelope-theorem derivatives of the true gap
+        let mut e = p.clone();
+        e.gap = GapModel::Exact;
+        check_gradient(&clay(e.clone()), 150, 5, 5e-4, 0.25, false);
+        check_gradient(&clay(e), 100, 6, -0.02, 4.9e-4, false);
     }
+}
+
+#[test]
+fn exact_gap_places_the_t_contact_at_the_true_gap() {
+    // BP puts h = 0 of an edge-to-face T at a true gap of 0.32 µm; the exact gap does not
+    let p = preset_params("kaolinite-ph8");
+    let edge = Quat::from_axis_angle(DVec3::X, std::f64::consts::FRAC_PI_2);
+    let r = DVec3::new(0.0, 0.0, 1.1 + 0.01); // true gap 10 nm
+    let (_, bp) = eval(&clay(p.clone()), Quat::IDENTITY, edge, r).unwrap();
+    let (_, ex) = eval(&clay(ClayParams { gap: GapModel::Exact, ..p }), Quat::IDENTITY, edge, r).unwrap();
+    assert!((ex.h - 0.01).abs() < 1e-12, "exact gap {}", ex.h);
+    assert!((bp.h - (0.01 - 0.321267040355189)).abs() < 1e-9, "BP gap {}", bp.h);
 }
 
 #[test]

@@ -39,6 +39,11 @@ pub struct Thermo {
     pub fabric_eig: [f64; 3],
     /// pairs inside the cut-off
     pub pairs: u64,
+    /// association weights summed over pairs with gap ≤ h_assoc: face–face, edge–face,
+    /// edge–edge (ff + ef + ee = number of associated pairs)
+    pub assoc: [f64; 3],
+    /// coordination 2 (ff + ef + ee) / N
+    pub coordination: f64,
 }
 
 /// Kinetic energies and the kinetic stress tensor Σ m v v.
@@ -116,6 +121,8 @@ pub fn measure(sys: &System, sums: &PairSums) -> Thermo {
         fabric: fab,
         fabric_eig: eig,
         pairs: sums.interacting,
+        assoc: sums.assoc,
+        coordination: 2.0 * (sums.assoc[0] + sums.assoc[1] + sums.assoc[2]) / sys.len().max(1) as f64,
     }
 }
 

@@ -304,10 +304,13 @@ pub fn calibrate(model: &DlvoModel, s: &CalibrationSettings) -> Vec<PairFit> {
 /// A clay parameter file (TOML, the format of `[interaction] parameters = FILE` and of the
 /// built-in presets) from a calibration: υ = 0, μ = 1, unit wells, A = 1 and the given
 /// centre cut-off, as the calibration's reference configurations assume.
-pub fn parameter_file(model: &DlvoModel, ph: f64, s: &CalibrationSettings, fits: &[PairFit], cutoff_um: f64) -> String {
+pub fn parameter_file(model: &DlvoModel, ph: f64, s: &CalibrationSettings, fits: &[PairFit], cutoff_um: f64, gap: &str) -> String {
     use crate::io::config::{ClayParamFile, DomainPairConfig, WellsConfig};
     let mut meta = toml::Table::new();
-    meta.insert("command".into(), format!("claymd calibrate --ph {ph} --salt-mM {}", model.electrolyte.concentration_molar * 1e3).into());
+    meta.insert(
+        "command".into(),
+        format!("claymd calibrate --ph {ph} --salt-mM {} --gap {gap}", model.electrolyte.concentration_molar * 1e3).into(),
+    );
     meta.insert("ph".into(), ph.into());
     meta.insert("salt_mM".into(), (model.electrolyte.concentration_molar * 1e3).into());
     meta.insert("temperature_K".into(), model.electrolyte.temperature.into());
@@ -324,7 +327,9 @@ pub fn parameter_file(model: &DlvoModel, ph: f64, s: &CalibrationSettings, fits:
             t
         }),
     );
-    meta.insert("gap".into(), "berne-pechukas".into());
+    // the fit is the same function of the model's gap coordinate either way; the tag records
+    // which gap the radial functions are meant for (BP h is offset by 0.32 µm in T contacts)
+    meta.insert("gap".into(), gap.into());
     meta.insert("settings".into(), toml::Value::try_from(s).expect("settings serialise"));
     let file = ClayParamFile {
         calibration: Some(meta),
@@ -389,7 +394,7 @@ mod tests {
         for (ph, name) in [(4.0, "kaolinite-ph4"), (8.0, "kaolinite-ph8")] {
             let model = DlvoModel::kaolinite(ph);
             let s = CalibrationSettings::default();
-            let text = parameter_file(&model, ph, &s, &calibrate(&model, &s), 2.25);
+            let text = parameter_file(&model, ph, &s, &calibrate(&model, &s), 2.25, "berne-pechukas");
             let shipped = crate::io::config::CLAY_PRESETS.iter().find(|(n, _)| *n == name).unwrap().1;
             assert!(text == shipped, "{name} differs from `claymd calibrate --ph {ph}`: regenerate it (see docs/clay.md)");
         }

@@ -15,6 +15,7 @@
 //! reproduces the reference code, whose weight terms are F_w = −ηχV/r² and
 //! τ_k,w = (ηχ/r³) V × (G_k κ) with V = Σ_k (∂u/∂w_k) w'(c_k)(n_k − c_k r̂) (non-conservative).
 
+use super::geometry::exact_gap;
 use super::{PairInteraction, PairTerms};
 use crate::dlvo::calibrate::RadialParams;
 use crate::dlvo::surfaces::{Domain, DomainPair};
@@ -39,7 +40,8 @@ pub enum GapModel {
     /// Berne–Pechukas h = r − σ₁₂ (as the paper; default)
     #[default]
     BernePechukas,
-    /// exact surface gap of the two ellipsoids (SPEC §2.9)
+    /// exact signed surface gap of the two ellipsoids (SPEC §2.9; weights stay the centre-line
+    /// weights, so U stays continuous); every pair inside the centre cut-off is solved for
     Exact,
 }
 
@@ -169,10 +171,29 @@ impl Clay {
         let (ginv, det_g) = g12.inverse_det();
         let kappa = ginv.mul_vec(r);
         let sigma12 = 1.0 / (0.5 * kappa.dot(rhat) * rinv).sqrt();
-        let h = rlen - sigma12;
-        if h > gap_cut {
-            return None;
-        }
+        let hs = sigma12 * sigma12 * sigma12 * 0.5 / rsq;
+        // the gap and its derivatives ∂h/∂r, ∂h/∂θ_i, ∂h/∂θ_j
+        let (h, dh_dr, dh_i, dh_j) = match self.p.gap {
+            GapModel::BernePechukas => {
+                let h = rlen - sigma12;
+                if h > gap_cut {
+                    return None;
+                }
+                (
+                    h,
+                    rhat + hs * (kappa - kappa.dot(rhat) * rhat),
+                    hs * kappa.cross(si.g.mul_vec(kappa)),
+                    hs * kappa.cross(sj.g.mul_vec(kappa)),
+                )
+            }
+            GapModel::Exact => {
+                let e = exact_gap(&si.g, &sj.g, r, rhat);
+                if e.d > gap_cut {
+                    return None;
+                }
+                (e.d, e.n, e.n.cross(si.g.mul_vec(e.n)) / e.h.0, e.n.cross(sj.g.mul_vec(e.n)) / e.h.1)
+            }
+        };
 
         // face weights and domains
         let ci = si.n.dot(rhat);
@@ -205,8 +226,6 @@ impl Clay {
         };
         let ec = eta * chi;
 
-        let hs = sigma12 * sigma12 * sigma12 * 0.5 / rsq;
-        let dh_dr = rhat + hs * (kappa - kappa.dot(rhat) * rhat);
         let dchi_dr = dchi_pref * (iota - iota.dot(rhat) * rhat);
         let vi = du_dwi * wpi * (si.n - ci * rhat);
         let vj = du_dwj * wpj * (sj.n - cj * rhat);
@@ -217,9 +236,8 @@ impl Clay {
         };
         let force_i = ec * du * dh_dr + weight_force + u * eta * dchi_dr;
 
-        let torque = |sk: &ClaySite, du_dwk: f64, wpk: f64| -> DVec3 {
+        let torque = |sk: &ClaySite, dh: DVec3, du_dwk: f64, wpk: f64| -> DVec3 {
             let gk = sk.g.mul_vec(kappa);
-            let dh = hs * kappa.cross(gk);
             let dchi = dchi_pref * iota.cross(sk.b.mul_vec(iota));
             let mut t = -ec * du * dh - u * eta * dchi;
             t += match self.p.forces {
@@ -232,7 +250,8 @@ impl Clay {
             t
         };
         let assoc = if h <= self.p.h_assoc { [wi * wj, wi * fj + fi * wj, fi * fj] } else { [0.0; 3] };
-        let terms = PairTerms { energy: u * ec, force_i, torque_i: torque(si, du_dwi, wpi), torque_j: torque(sj, du_dwj, wpj), assoc };
+        let terms =
+            PairTerms { energy: u * ec, force_i, torque_i: torque(si, dh_i, du_dwi, wpi), torque_j: torque(sj, dh_j, du_dwj, wpj), assoc };
         Some((terms, ClayPairInfo { h, sigma12, eta, chi, w: (wi, wj), faces: (alpha, beta), u_gb: u }))
     }
 }
@@ -256,8 +275,61 @@ impl PairInteraction for Clay {
         if rsq >= self.cutsq {
             return None;
         }
-        // the exact Berne–Pechukas gap is the screen: evaluate() returns before χ, η, the
-        // radial functions and the torques when h > r_c − d_e
-        self.evaluate(ki, kj, si, sj, r, self.gap_cutoff(ki, kj)).map(|(t, _)| t)
+        // screen on the exact Berne–Pechukas gap, without divisions: with κ·r = rᵀadj(G)r/det G
+        // and σ₁₂² = 2r²/(κ·r), h = r − σ₁₂ > h_c ⟺ (r − h_c)² rᵀadj(G)r > 2r² det G (r > h_c).
+        // Exact (not a heuristic bound), so no interacting pair is ever skipped.
+        let gc = self.gap_cutoff(ki, kj);
+        let rl = rsq.sqrt();
+        if rl > gc && self.p.gap == GapModel::BernePechukas {
+            let (q, det) = si.g.add(&sj.g).adj_form_det(r);
+            let d = rl - gc;
+            if d * d * q > 2.0 * rsq * det {
+                return None;
+            }
+        }
+        self.evaluate(ki, kj, si, sj, r, gc).map(|(t, _)| t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Quat;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn division_free_screen_agrees_with_the_gap_cutoff() {
+        // the screen must reject exactly the pairs whose Berne–Pechukas gap exceeds h_c
+        let radial =
+            [RadialParams { gamma_sb: 1.0, sigma: 0.01, c12: 0.0, c6: 1.0, c3: 1.0, h_th: 0.0005, a_q: 1e6, b_q: -1e3, c_q: -1.0 }; 6];
+        let p = ClayParams {
+            upsilon: 0.0,
+            mu: 1.0,
+            a_exp: 1.0,
+            cutoff: 2.25,
+            face_wells: DVec3::ONE,
+            radial,
+            forces: ForceModel::Exact,
+            gap: GapModel::BernePechukas,
+            h_assoc: 0.02,
+        };
+        let c = Clay::new(p, &[DVec3::new(1.0, 1.0, 0.1)]);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+        let mut kept = 0;
+        for _ in 0..20000 {
+            let q = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus| {
+                Quat::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
+            };
+            let (si, sj) = (c.site(0, q(&mut rng)), c.site(0, q(&mut rng)));
+            let r = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5) * 4.4;
+            if r.length() >= 2.25 || r.length() < 0.05 {
+                continue;
+            }
+            let full = c.evaluate(0, 0, &si, &sj, r, c.gap_cutoff(0, 0));
+            let screened = c.pair(0, 0, &si, &sj, r);
+            assert_eq!(full.is_some(), screened.is_some(), "screen and gap cut-off disagree at r = {r:?}");
+            kept += usize::from(full.is_some());
+        }
+        assert!(kept > 100, "some pairs interact");
     }
 }

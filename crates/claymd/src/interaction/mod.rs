@@ -8,6 +8,7 @@
 
 pub mod clay;
 pub mod gay_berne;
+pub mod geometry;
 
 use crate::math::{DVec3, Quat};
 use crate::neighbor::NeighborList;

@@ -638,9 +638,6 @@ fn validate_clay_keys(i: &InteractionConfig, p: &mut Problems) {
     if let Some(h) = i.h_assoc {
         p.range("interaction.h_assoc", h, 0.0, 10.0);
     }
-    if i.gap == Some(crate::interaction::clay::GapModel::Exact) {
-        p.push("interaction.gap", "\"exact\"", "not implemented yet: only \"berne-pechukas\" (the paper's gap) is available");
-    }
 }
 
 /// Replace `preset` / `parameters` by the explicit tables they hold.

@@ -95,6 +95,10 @@ impl ThermoWriter {
             t.fabric_eig[0],
             t.fabric_eig[1],
             t.fabric_eig[2],
+            t.assoc[0],
+            t.assoc[1],
+            t.assoc[2],
+            t.coordination,
         ];
         for v in vals {
             l.push(',');
