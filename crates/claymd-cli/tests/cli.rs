@@ -139,3 +139,82 @@ fn resume_continues_bitwise_after_an_interrupt() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn dlvo_writes_curves_plot_and_extrema_table() {
+    let dir = temp_dir("dlvo");
+    let o = claymd(&["dlvo", "--ph", "8", "--out", dir.to_str().unwrap()], &repo());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("dlvo_ph8.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next().unwrap(), "h_nm,Af-Af,Af-Si,Si-Si,Af-E,Si-E,E-E");
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert!(rows.len() >= 200);
+    assert!((rows[0][0] - 0.3).abs() < 1e-12 && (rows.last().unwrap()[0] - 300.0).abs() < 1e-9);
+    assert!(rows.windows(2).all(|w| w[1][0] / w[0][0] > 1.0), "log-spaced, increasing h");
+    let png = std::fs::read(dir.join("dlvo_ph8.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("Si-Si") && table.contains("1.722e5 @   3.827 nm"), "{table}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn calibrate_writes_parameters_that_a_run_uses_like_the_preset() {
+    let dir = temp_dir("calibrate");
+    let o = claymd(&["calibrate", "--ph", "4", "--out", dir.to_str().unwrap()], &repo());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("calibration_ph4.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    for c in [
+        "pair",
+        "gamma_sb",
+        "barrier_fit_kT",
+        "barrier_target_kT",
+        "barrier_fit_nm",
+        "barrier_target_nm",
+        "well_fit_kT",
+        "core_stiffness_N_per_m",
+    ] {
+        assert!(header.split(',').any(|h| h == c), "calibration csv lacks {c}");
+    }
+    assert_eq!(csv.lines().count(), 7, "one row per domain pair");
+    assert!(csv.lines().any(|l| l.starts_with("Af-Si,") && l.contains(",,")), "no barrier for pH 4 Af-Si: empty cells");
+    assert!(dir.join("calibration_ph4.png").is_file());
+    // a run with the parameter file equals a run with the built-in preset
+    std::fs::copy(repo().join("examples/clay-pair/pair.data"), dir.join("pair.data")).unwrap();
+    let cfg = std::fs::read_to_string(repo().join("examples/clay-pair/pair4.toml"))
+        .unwrap()
+        .replace("preset = \"kaolinite-ph4\"", "parameters = \"kaolinite-ph4.toml\"");
+    std::fs::write(dir.join("mine.toml"), cfg).unwrap();
+    let a = claymd(&["run", dir.join("mine.toml").to_str().unwrap(), "--output", dir.join("a").to_str().unwrap(), "--quiet"], &repo());
+    assert!(a.status.success(), "{}", stderr(&a));
+    let b = claymd(&["run", "examples/clay-pair/pair4.toml", "--output", dir.join("b").to_str().unwrap(), "--quiet"], &repo());
+    assert!(b.status.success(), "{}", stderr(&b));
+    let da = std::fs::read_to_string(dir.join("a/dump.lammpstrj")).unwrap();
+    let db = std::fs::read_to_string(dir.join("b/dump.lammpstrj")).unwrap();
+    assert_eq!(da, db, "forces from the calibrated file equal those of the preset");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn clay_pair_examples_write_pe_forces_torques_and_associations() {
+    let dir = temp_dir("claypair");
+    for (cfg, sign) in [("examples/clay-pair/pair.toml", 1.0), ("examples/clay-pair/pair4.toml", -1.0)] {
+        let out = dir.join(if sign > 0.0 { "ph8" } else { "ph4" });
+        let o = claymd(&["run", cfg, "--output", out.to_str().unwrap(), "--quiet"], &repo());
+        assert!(o.status.success(), "{}", stderr(&o));
+        let thermo = std::fs::read_to_string(out.join("thermo.csv")).unwrap();
+        let header: Vec<&str> = thermo.lines().next().unwrap().split(',').collect();
+        let row: Vec<&str> = thermo.lines().nth(1).unwrap().split(',').collect();
+        let col = |n: &str| row[header.iter().position(|h| *h == n).unwrap()].parse::<f64>().unwrap();
+        // pH 8: the facing Si and Af faces repel; pH 4: they attract
+        assert!(col("pe") * sign > 0.0, "{cfg}: pe {}", col("pe"));
+        for c in ["ff", "ef", "ee", "coordination"] {
+            assert!(header.contains(&c), "thermo lacks {c}");
+        }
+        let dump = std::fs::read_to_string(out.join("dump.lammpstrj")).unwrap();
+        assert!(dump.contains("fx fy fz tqx tqy tqz"));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -299,3 +299,28 @@ fn nve_with_the_clay_potential_conserves_energy() {
     eprintln!("NVE, 10,000 steps of 1e-5 µs: (max E − min E)/mean|pe| = {exact:e} (exact forces), {reference:e} (reference forces)");
     assert!(exact <= 1e-4, "exact forces: energy error {exact:e}");
 }
+
+#[test]
+fn association_weights_classify_face_face_edge_face_and_edge_edge() {
+    let c = clay(preset_params("kaolinite-ph8"));
+    let id = Quat::IDENTITY;
+    let edge = Quat::from_axis_angle(DVec3::X, std::f64::consts::FRAC_PI_2);
+    let assoc = |qj: Quat, r: DVec3| c.pair(0, 0, &c.site(0, id), &c.site(0, qj), r).map(|t| t.assoc);
+    // h = 10 nm ≤ h_assoc = 20 nm
+    assert_eq!(assoc(id, DVec3::new(0.0, 0.0, 0.21)), Some([1.0, 0.0, 0.0]), "face–face stack");
+    let t = assoc(edge, DVec3::new(0.0, 0.0, 1.421267040355189 + 0.01)).unwrap();
+    assert!((t[1] - 1.0).abs() < 1e-15 && t[0] < 1e-30 && t[2] < 1e-30, "edge–face T: {t:?}");
+    assert_eq!(assoc(id, DVec3::new(2.01, 0.0, 0.0)), Some([0.0, 0.0, 1.0]), "coplanar edges");
+    // 30 nm: interacting but not associated
+    assert_eq!(assoc(id, DVec3::new(0.0, 0.0, 0.23)), Some([0.0, 0.0, 0.0]));
+    // a general pair: the three weights sum to one
+    let q = Quat::from_axis_angle(DVec3::new(1.0, 1.0, 0.0).normalize(), 0.7);
+    let mut h = 0.0;
+    for _ in 0..60 {
+        let s = assoc(q, DVec3::new(0.3, 0.1, 0.5 + h)).unwrap_or([0.0; 3]);
+        if s.iter().sum::<f64>() > 0.0 {
+            assert!((s.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+        }
+        h += 0.01;
+    }
+}

@@ -652,7 +652,24 @@ fn resolve_clay_source(i: &mut InteractionConfig, base_dir: &Path) -> Result<()>
         return Ok(());
     };
     let f: ClayParamFile =
-        toml::from_str(&text).map_err(|e: toml::de::Error| Error::ConfigParse { path: origin, message: e.to_string() })?;
+        toml::from_str(&text).map_err(|e: toml::de::Error| Error::ConfigParse { path: origin.clone(), message: e.to_string() })?;
+    // the parameter file records the gap it was calibrated for; using it with the other gap
+    // would misplace edge-to-face contacts by 0.32 µm
+    let tagged = f.calibration.as_ref().and_then(|c| c.get("gap")).and_then(|g| g.as_str()).map(str::to_string);
+    let wanted = match i.gap.unwrap_or_default() {
+        crate::interaction::clay::GapModel::BernePechukas => "berne-pechukas",
+        crate::interaction::clay::GapModel::Exact => "exact",
+    };
+    if let Some(t) = tagged.filter(|t| t != wanted) {
+        return Err(Error::ConfigInvalid {
+            path: origin,
+            problems: vec![ConfigProblem {
+                path: "interaction.gap".into(),
+                value: format!("\"{wanted}\""),
+                allowed: format!("the parameters were calibrated for gap = \"{t}\"; use that gap or `claymd calibrate --gap {wanted}`"),
+            }],
+        });
+    }
     i.preset = None;
     i.parameters = None;
     i.upsilon = Some(f.upsilon);

@@ -38,6 +38,10 @@ pub const COLUMNS: &[&str] = &[
     "phi_1",
     "phi_2",
     "phi_3",
+    "ff",
+    "ef",
+    "ee",
+    "coordination",
     "pairs",
     "neigh_builds",
 ];
@@ -106,5 +110,28 @@ impl ThermoWriter {
         }
         l.push_str(&format!(",{},{}\n", t.pairs, neigh_builds));
         self.file.write_all(l.as_bytes()).map_err(|e| Error::io(&self.path, e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_row_has_one_field_per_column() {
+        let dir = std::env::temp_dir().join(format!("claymd-thermo-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("thermo.csv");
+        let _ = std::fs::remove_file(&path);
+        let mut w = ThermoWriter::open(&path).unwrap();
+        w.write(&Thermo::default(), 3).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(header, COLUMNS);
+        let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(row.len(), header.len(), "row and header differ in length");
+        assert_eq!(row[header.iter().position(|&h| h == "neigh_builds").unwrap()], "3");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
