@@ -40,8 +40,8 @@ pub enum Model {
     },
     /// the three-domain clay potential
     Clay {
-        /// the potential
-        pot: Clay,
+        /// the potential (boxed: its parameter tables make it much larger than the others)
+        pot: Box<Clay>,
         /// force-loop buffers
         work: ForceWork<ClaySite>,
     },
@@ -151,7 +151,7 @@ impl Model {
                 )?;
                 Ok(Model::GayBerne { pot, work: ForceWork::default() })
             }
-            InteractionKind::Clay => Ok(Model::Clay { pot: clay_from_config(c, species)?, work: ForceWork::default() }),
+            InteractionKind::Clay => Ok(Model::Clay { pot: Box::new(clay_from_config(c, species)?), work: ForceWork::default() }),
         }
     }
 
@@ -167,7 +167,7 @@ impl Model {
     pub fn compute(&mut self, sys: &mut System, nl: &NeighborList) -> PairSums {
         match self {
             Model::GayBerne { pot, work } => compute_forces(pot, sys, nl, work),
-            Model::Clay { pot, work } => compute_forces(pot, sys, nl, work),
+            Model::Clay { pot, work } => compute_forces(&**pot, sys, nl, work),
         }
     }
 
