@@ -263,6 +263,7 @@ mod tests {
 
     /// SPEC §3.4 table: (pH, pair, primary min U/kT @ nm, barrier U/kT @ nm or None).
     #[allow(clippy::type_complexity)]
+    #[allow(clippy::approx_constant)] // 6.28 nm is a barrier position, not 2π
     const TABLE: &[(f64, DomainPair, (f64, f64), Option<(f64, f64)>, Option<(f64, f64)>)] = &[
         (4.0, DomainPair::AfAf, (-3.57e6, 0.357), Some((3.27e4, 6.28)), Some((-74.1, 80.0))),
         (4.0, DomainPair::AfSi, (-3.75e6, 0.357), None, None),
