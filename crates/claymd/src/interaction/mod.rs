@@ -7,6 +7,7 @@
 //! so results are bitwise identical for any thread count and any neighbour-list schedule.
 
 pub mod clay;
+pub mod friction;
 pub mod gay_berne;
 pub mod geometry;
 

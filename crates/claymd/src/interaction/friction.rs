@@ -1,0 +1,176 @@
+//! Interparticle friction: a Coulomb spring–slider with contact history, active while the
+//! surface gap h ≤ h_f (SPEC §4).
+//!
+//! Per contact the tangential spring ξ is carried from step to step; each step it is brought
+//! into the current tangent plane, incremented by v_t Δt, and the trial force
+//! F_t = −(k_t ξ + m_eff γ_t v_t) is capped at μ|F_n| (F_n: the normal component of the
+//! conservative pair force). On slip ξ is reset so that the spring carries the capped force:
+//! ξ = −(F_t,capped + m_eff γ_t v_t)/k_t. Dissipated energy (slip, damping, spring energy lost
+//! by projection or erasure) is accumulated for the energy ledger.
+
+use crate::math::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// How the stored spring is brought into the current tangent plane.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TangentUpdate {
+    /// LAMMPS granular `linear_history`: rotate into the plane and rescale to keep |ξ|
+    /// (Luding 2008, eq. 17), before the increment; only when |ξ·n| k_t > 1e-10 F_crit
+    #[default]
+    RotateRescale,
+    /// the paper's code (classic gran/hooke/history): increment, then project ξ − (ξ·n)n
+    /// without rescaling (the lost spring energy is dissipated)
+    Project,
+}
+
+/// Where the sliding velocity is taken and the torques act.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContactPoint {
+    /// one common point x_m = (x_a + x_b)/2 for the relative velocity and both torques:
+    /// friction power = F_t·v_t exactly, angular momentum conserved (default)
+    #[default]
+    Midpoint,
+    /// the reference code: rotational velocity at x_a (on i) and x_b (on j), torques about x_c
+    Reference,
+}
+
+/// Outcome of one slider update.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SliderStep {
+    /// tangential force on the body whose relative velocity is v_t
+    pub force: DVec3,
+    /// true when the Coulomb cap acted
+    pub sliding: bool,
+    /// energy dissipated in this step: slip + damping + spring energy lost by projection
+    pub dissipated: f64,
+}
+
+/// Update the spring ξ of one contact and return the tangential force.
+///
+/// `n`: unit contact normal; `v_t`: tangential relative velocity (already projected);
+/// `f_crit`: μ|F_n|; `damp`: m_eff γ_t; `increment`: false in the setup force call (step 0),
+/// where the history is neither moved nor incremented (as LAMMPS and the reference code).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn slider(
+    xi: &mut DVec3,
+    n: DVec3,
+    v_t: DVec3,
+    f_crit: f64,
+    k_t: f64,
+    damp: f64,
+    dt: f64,
+    update: TangentUpdate,
+    increment: bool,
+) -> SliderStep {
+    let mut dissipated = 0.0;
+    let mut s_before_projection = xi.length();
+    if increment {
+        match update {
+            TangentUpdate::RotateRescale => {
+                let rsht = xi.dot(n);
+                if rsht.abs() * k_t > 1e-10 * f_crit {
+                    let shrmag = xi.length();
+                    *xi -= rsht * n;
+                    let prjmag = xi.length();
+                    *xi *= if prjmag > 0.0 { shrmag / prjmag } else { 0.0 };
+                }
+                *xi += dt * v_t;
+                s_before_projection = xi.length();
+            }
+            TangentUpdate::Project => {
+                *xi += dt * v_t;
+                s_before_projection = xi.length();
+                let before = xi.length_squared();
+                *xi -= xi.dot(n) * n;
+                dissipated += 0.5 * k_t * (before - xi.length_squared());
+            }
+        }
+    }
+    let mut f = -k_t * *xi - damp * v_t;
+    let mag = f.length();
+    let mut sliding = false;
+    if mag > f_crit {
+        sliding = true;
+        if s_before_projection != 0.0 {
+            let before = xi.length_squared();
+            let scale = f_crit / mag;
+            *xi = -(scale * f + damp * v_t) / k_t;
+            f *= scale;
+            dissipated += 0.5 * k_t * (before - xi.length_squared()).max(0.0);
+        } else {
+            f = DVec3::ZERO;
+        }
+    }
+    if increment {
+        // damping power F_damp·v_t dissipated (the part of the capped force that is damping)
+        dissipated += damp * v_t.length_squared() * dt * if sliding && mag > 0.0 { f_crit / mag } else { 1.0 };
+    }
+    SliderStep { force: f, sliding, dissipated }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows(name: &str) -> Vec<std::collections::HashMap<String, f64>> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lammps").join(name);
+        let mut rdr = csv::Reader::from_path(path).unwrap();
+        let h = rdr.headers().unwrap().clone();
+        rdr.records()
+            .map(|r| h.iter().zip(r.unwrap().iter()).filter_map(|(k, v)| v.parse().ok().map(|x| (k.to_string(), x))).collect())
+            .collect()
+    }
+
+    /// The spring–slider alone against LAMMPS `pair_style granular … tangential linear_history
+    /// 800 0.5 0.5 damping velocity`, spheres of mass 1 (m_eff γ_t = 0.5 η_n), dt 0.001.
+    fn replay(name: &str, damp: f64) -> f64 {
+        let mut xi = DVec3::ZERO;
+        let mut worst = 0.0f64;
+        for r in rows(name) {
+            let n = DVec3::new(r["nx"], r["ny"], r["nz"]);
+            let v = DVec3::new(r["vx2"], r["vy2"], r["vz2"]); // sphere 1 is at rest, no spin
+            let v_t = v - v.dot(n) * n;
+            let step = r["step"] as u64;
+            let s = slider(&mut xi, n, v_t, r["mu_Fn"], 800.0, damp, 0.001, TangentUpdate::RotateRescale, step > 0);
+            let want = DVec3::new(r["Ftx"], r["Fty"], r["Ftz"]);
+            let err = (s.force - want).length();
+            assert!(err <= 1e-12, "{name} step {step}: F_t {:?} vs LAMMPS {want:?} ({err:e})", s.force);
+            // the CSV's `slipping` marks |F_t| at the cap to round-off (at step 625 of the
+            // fixed case |F_t| = 4.999999999999931 < μF_n = 5.000000000000004 is flagged)
+            let at_cap = s.force.length() >= r["mu_Fn"] * (1.0 - 1e-9);
+            assert_eq!(at_cap, r["slipping"] == 1.0, "{name} step {step}: slipping flag");
+            worst = worst.max(err);
+        }
+        worst
+    }
+
+    #[test]
+    fn slider_reproduces_lammps_linear_history_with_fixed_geometry() {
+        replay("granular_slider_fixed.csv", 0.0);
+    }
+
+    #[test]
+    fn slider_reproduces_lammps_linear_history_while_the_normal_rotates() {
+        replay("granular_slider_sliding.csv", 0.25);
+    }
+
+    #[test]
+    fn coulomb_limit_caps_tangential_force() {
+        let mut xi = DVec3::ZERO;
+        let n = DVec3::Z;
+        let mut last = 0.0;
+        for step in 1..=2000 {
+            let s = slider(&mut xi, n, DVec3::new(0.01, 0.0, 0.0), 5.0, 800.0, 0.0, 0.001, TangentUpdate::Project, true);
+            let f = s.force.length();
+            assert!(f <= 5.0 * (1.0 + 1e-12));
+            if step < 625 {
+                assert!((f - 800.0 * 0.01 * 0.001 * step as f64).abs() < 1e-9, "grows as k_t × displacement");
+            }
+            last = f;
+        }
+        assert!((last - 5.0).abs() < 1e-12, "stays at μ|F_n| while sliding");
+    }
+}
