@@ -44,6 +44,20 @@ pub struct Thermo {
     pub assoc: [f64; 3],
     /// coordination 2 (ff + ef + ee) / N
     pub coordination: f64,
+    /// friction contacts (pairs with h ≤ h_f)
+    pub contacts: u64,
+    /// fraction of contacts at the Coulomb cap
+    pub sliding_fraction: f64,
+    /// mean mobilised friction |F_t|/(μ|F_n|)
+    pub mobilised: f64,
+    /// spring energy Σ ½ k_t |ξ|² (1e-15 J)
+    pub e_spring: f64,
+    /// energy dissipated by friction so far (1e-15 J)
+    pub w_friction: f64,
+    /// energy removed by damping/thermostat so far (1e-15 J)
+    pub w_damping: f64,
+    /// work done on the system by the box (1e-15 J)
+    pub w_box: f64,
 }
 
 /// Kinetic energies and the kinetic stress tensor Σ m v v.
@@ -123,6 +137,13 @@ pub fn measure(sys: &System, sums: &PairSums) -> Thermo {
         pairs: sums.interacting,
         assoc: sums.assoc,
         coordination: 2.0 * (sums.assoc[0] + sums.assoc[1] + sums.assoc[2]) / sys.len().max(1) as f64,
+        contacts: sums.friction.contacts,
+        sliding_fraction: if sums.friction.contacts > 0 { sums.friction.sliding as f64 / sums.friction.contacts as f64 } else { 0.0 },
+        mobilised: if sums.friction.contacts > 0 { sums.friction.mobilised / sums.friction.contacts as f64 } else { 0.0 },
+        e_spring: sums.friction.e_spring,
+        w_friction: 0.0,
+        w_damping: 0.0,
+        w_box: 0.0,
     }
 }
 

@@ -173,25 +173,25 @@ impl Clay {
         let sigma12 = 1.0 / (0.5 * kappa.dot(rhat) * rinv).sqrt();
         let hs = sigma12 * sigma12 * sigma12 * 0.5 / rsq;
         // the gap and its derivatives ∂h/∂r, ∂h/∂θ_i, ∂h/∂θ_j
-        let (h, dh_dr, dh_i, dh_j) = match self.p.gap {
+        // G_iκ and G_jκ: the Berne–Pechukas contact arms (x_c − x_i = G_iκ, x_c − x_j = −G_jκ)
+        let (gik, gjk) = (si.g.mul_vec(kappa), sj.g.mul_vec(kappa));
+        // the gap, its derivatives ∂h/∂r, ∂h/∂θ_i, ∂h/∂θ_j, and the arms to x_a (on i) and x_b (on j)
+        let (h, dh_dr, dh_i, dh_j, arm_a, arm_b) = match self.p.gap {
             GapModel::BernePechukas => {
                 let h = rlen - sigma12;
                 if h > gap_cut {
                     return None;
                 }
-                (
-                    h,
-                    rhat + hs * (kappa - kappa.dot(rhat) * rhat),
-                    hs * kappa.cross(si.g.mul_vec(kappa)),
-                    hs * kappa.cross(sj.g.mul_vec(kappa)),
-                )
+                let s = sigma12 * rinv;
+                (h, rhat + hs * (kappa - kappa.dot(rhat) * rhat), hs * kappa.cross(gik), hs * kappa.cross(gjk), gik * s, -gjk * s)
             }
             GapModel::Exact => {
                 let e = exact_gap(&si.g, &sj.g, r, rhat);
                 if e.d > gap_cut {
                     return None;
                 }
-                (e.d, e.n, e.n.cross(si.g.mul_vec(e.n)) / e.h.0, e.n.cross(sj.g.mul_vec(e.n)) / e.h.1)
+                let (pi, pj) = (si.g.mul_vec(e.n) / e.h.0, sj.g.mul_vec(e.n) / e.h.1);
+                (e.d, e.n, e.n.cross(pi), e.n.cross(pj), pi, -pj)
             }
         };
 
@@ -250,8 +250,15 @@ impl Clay {
             t
         };
         let assoc = if h <= self.p.h_assoc { [wi * wj, wi * fj + fi * wj, fi * fj] } else { [0.0; 3] };
-        let terms =
-            PairTerms { energy: u * ec, force_i, torque_i: torque(si, dh_i, du_dwi, wpi), torque_j: torque(sj, dh_j, du_dwj, wpj), assoc };
+        let contact = Some(super::Contact { h, normal: rhat, arm_a, arm_b, arm_c_i: gik, arm_c_j: -gjk });
+        let terms = PairTerms {
+            energy: u * ec,
+            force_i,
+            torque_i: torque(si, dh_i, du_dwi, wpi),
+            torque_j: torque(sj, dh_j, du_dwj, wpj),
+            assoc,
+            contact,
+        };
         Some((terms, ClayPairInfo { h, sigma12, eta, chi, w: (wi, wj), faces: (alpha, beta), u_gb: u }))
     }
 }

@@ -174,3 +174,106 @@ mod tests {
         assert!((last - 5.0).abs() < 1e-12, "stays at μ|F_n| while sliding");
     }
 }
+
+/// Friction parameters of one type pair (internal units).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrictionLaw {
+    /// Coulomb coefficient μ
+    pub mu: f64,
+    /// friction cut-off: active while h ≤ h_f (µm)
+    pub h_f: f64,
+    /// tangential stiffness k_t (1e-3 N/m)
+    pub k_t: f64,
+    /// tangential damping rate γ_t (1/µs); the damping force is m_eff γ_t v_t
+    pub gamma_t: f64,
+}
+
+/// Friction model: per-type-pair laws and the fidelity switches.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Friction {
+    /// laws, `ntypes × ntypes`
+    pub laws: Vec<FrictionLaw>,
+    /// number of particle types
+    pub ntypes: usize,
+    /// tangent-plane update of ξ
+    pub update: TangentUpdate,
+    /// include the affine (box-deformation) part of the relative motion (SPEC §4.3)
+    pub affine_slip: bool,
+    /// contact point convention
+    pub contact_point: ContactPoint,
+}
+
+impl Friction {
+    /// The law of a type pair.
+    #[inline]
+    pub fn law(&self, ki: u32, kj: u32) -> &FrictionLaw {
+        &self.laws[ki as usize * self.ntypes + kj as usize]
+    }
+}
+
+/// Tangential spring state of one pair of the Verlet list.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct History {
+    /// spring displacement ξ (µm)
+    pub xi: DVec3,
+    /// true while the pair is a frictional contact (h ≤ h_f)
+    pub active: bool,
+}
+
+/// Friction totals of one force evaluation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrictionSums {
+    /// pairs with h ≤ h_f
+    pub contacts: u64,
+    /// of them at the Coulomb cap
+    pub sliding: u64,
+    /// Σ |F_t| / (μ|F_n|) over contacts with μ|F_n| > 0
+    pub mobilised: f64,
+    /// Σ ½ k_t |ξ|² after the update
+    pub e_spring: f64,
+    /// energy dissipated in this step (slip, damping, projection, erasure)
+    pub dissipated: f64,
+}
+
+impl std::ops::AddAssign for FrictionSums {
+    fn add_assign(&mut self, o: FrictionSums) {
+        self.contacts += o.contacts;
+        self.sliding += o.sliding;
+        self.mobilised += o.mobilised;
+        self.e_spring += o.e_spring;
+        self.dissipated += o.dissipated;
+    }
+}
+
+/// What the force loop needs to apply friction in one step.
+pub struct FrictionStep<'a> {
+    /// the model
+    pub friction: &'a Friction,
+    /// angular velocities of all particles (lab frame)
+    pub omega: &'a [DVec3],
+    /// box strain rate (ε̇_x, ε̇_y, ε̇_z) (1/µs), for `affine_slip`
+    pub strain_rate: DVec3,
+    /// time step (µs)
+    pub dt: f64,
+    /// false in the setup force call: the history is not incremented
+    pub increment: bool,
+}
+
+/// Carry the history of pairs present in both lists over a neighbour-list rebuild. Rows of
+/// both lists are sorted by partner, so a merge per particle finds each pair without hashing.
+pub fn carry_history(old_start: &[u32], old_partner: &[u32], old: &[History], new_start: &[u32], new_partner: &[u32]) -> Vec<History> {
+    let mut out = vec![History::default(); new_partner.len()];
+    let n = new_start.len().saturating_sub(1).min(old_start.len().saturating_sub(1));
+    for i in 0..n {
+        let (mut a, a1) = (old_start[i] as usize, old_start[i + 1] as usize);
+        for b in new_start[i] as usize..new_start[i + 1] as usize {
+            while a < a1 && old_partner[a] < new_partner[b] {
+                a += 1;
+            }
+            if a < a1 && old_partner[a] == new_partner[b] {
+                out[b] = old[a];
+            }
+        }
+    }
+    out
+}

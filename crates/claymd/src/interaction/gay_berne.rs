@@ -168,7 +168,7 @@ impl GayBerne {
             }
             t
         };
-        PairTerms { energy: u_r * ec, force_i, torque_i: torque(si), torque_j: torque(sj), assoc: [0.0; 3] }
+        PairTerms { energy: u_r * ec, force_i, torque_i: torque(si), torque_j: torque(sj), assoc: [0.0; 3], contact: None }
     }
 
     /// Centre–centre cut-off (µm).

@@ -32,6 +32,26 @@ pub struct PairTerms {
     /// association weights (face–face, edge–face, edge–edge) when the pair counts as
     /// associated (clay: gap ≤ h_assoc), else zero; they sum to 1 for an associated pair
     pub assoc: [f64; 3],
+    /// contact geometry, for interactions that define a surface gap (friction needs it)
+    pub contact: Option<Contact>,
+}
+
+/// Contact geometry of a pair (SPEC §2.1): gap, normal and the arms from the centres to the
+/// contact points x_a (on i), x_b (on j) and x_c.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Contact {
+    /// surface gap h (µm)
+    pub h: f64,
+    /// unit normal r̂ (from i to j)
+    pub normal: DVec3,
+    /// x_a − x_i
+    pub arm_a: DVec3,
+    /// x_b − x_j
+    pub arm_b: DVec3,
+    /// x_c − x_i = G_i κ
+    pub arm_c_i: DVec3,
+    /// x_c − x_j = −G_j κ
+    pub arm_c_j: DVec3,
 }
 
 /// A pair potential between rigid bodies.
@@ -60,6 +80,8 @@ pub struct PairSums {
     pub interacting: u64,
     /// summed association weights (ff, ef, ee)
     pub assoc: [f64; 3],
+    /// friction totals
+    pub friction: friction::FrictionSums,
 }
 
 impl std::ops::Add for PairSums {
@@ -73,6 +95,7 @@ impl std::ops::Add for PairSums {
         for k in 0..3 {
             self.assoc[k] += o.assoc[k];
         }
+        self.friction += o.friction;
         self
     }
 }
@@ -99,15 +122,80 @@ struct Ctx<'a, I: PairInteraction> {
     sys: &'a System,
     nl: &'a NeighborList,
     sites: &'a [I::Site],
+    friction: Option<&'a friction::FrictionStep<'a>>,
 }
 
-fn first_pass<I: PairInteraction>(c: &Ctx<'_, I>, lo: usize, hi: usize, slots: &mut [Slot], own: &mut [(DVec3, DVec3)]) -> PairSums {
+/// Apply the spring–slider of one pair to its terms (SPEC §4.1, §4.3).
+#[inline]
+fn apply_friction(
+    fs: &friction::FrictionStep<'_>,
+    sys: &System,
+    i: usize,
+    j: usize,
+    r: DVec3,
+    t: &mut PairTerms,
+    hist: &mut friction::History,
+    sums: &mut friction::FrictionSums,
+) {
+    let p = &sys.particles;
+    let law = fs.friction.law(p.kind[i], p.kind[j]);
+    let Some(c) = t.contact.filter(|c| c.h <= law.h_f) else {
+        if hist.active {
+            sums.dissipated += 0.5 * law.k_t * hist.xi.length_squared();
+            *hist = friction::History::default();
+        }
+        return;
+    };
+    if !hist.active {
+        *hist = friction::History { xi: DVec3::ZERO, active: true };
+    }
+    let n = c.normal;
+    let (vi, vj, wi, wj) = (p.v[i], p.v[j], fs.omega[i], fs.omega[j]);
+    // relative velocity of i with respect to j, and the torque arms
+    let (mut v_rel, arm_i, arm_j) = match fs.friction.contact_point {
+        friction::ContactPoint::Midpoint => {
+            let xm_i = 0.5 * (c.arm_a + r + c.arm_b); // x_m − x_i
+            let xm_j = xm_i - r; // x_m − x_j
+            (vi + wi.cross(xm_i) - vj - wj.cross(xm_j), xm_i, xm_j)
+        }
+        friction::ContactPoint::Reference => (vi + wi.cross(c.arm_a) - vj - wj.cross(c.arm_b), c.arm_c_i, c.arm_c_j),
+    };
+    if fs.friction.affine_slip {
+        // affine streaming: the velocity of i relative to j contains −ε̇ r
+        v_rel -= fs.strain_rate * r;
+    }
+    let v_t = v_rel - v_rel.dot(n) * n;
+    let (mi, mj) = (sys.mass(i), sys.mass(j));
+    let m_eff = mi * mj / (mi + mj);
+    let f_crit = law.mu * t.force_i.dot(n).abs();
+    let s = friction::slider(&mut hist.xi, n, v_t, f_crit, law.k_t, m_eff * law.gamma_t, fs.dt, fs.friction.update, fs.increment);
+    t.force_i += s.force;
+    t.torque_i += arm_i.cross(s.force);
+    t.torque_j += arm_j.cross(-s.force);
+    sums.contacts += 1;
+    sums.sliding += u64::from(s.sliding);
+    if f_crit > 0.0 {
+        sums.mobilised += s.force.length() / f_crit;
+    }
+    sums.e_spring += 0.5 * law.k_t * hist.xi.length_squared();
+    sums.dissipated += s.dissipated;
+}
+
+fn first_pass<I: PairInteraction>(
+    c: &Ctx<'_, I>,
+    lo: usize,
+    hi: usize,
+    slots: &mut [Slot],
+    own: &mut [(DVec3, DVec3)],
+    hist: &mut [friction::History],
+) -> PairSums {
     if hi - lo > GRAIN {
         let mid = lo + (hi - lo) / 2;
         let split = (c.nl.start[mid] - c.nl.start[lo]) as usize;
         let (sa, sb) = slots.split_at_mut(split);
         let (oa, ob) = own.split_at_mut(mid - lo);
-        let (a, b) = rayon::join(|| first_pass(c, lo, mid, sa, oa), || first_pass(c, mid, hi, sb, ob));
+        let (ha, hb) = if hist.is_empty() { (&mut [][..], &mut [][..]) } else { hist.split_at_mut(split) };
+        let (a, b) = rayon::join(|| first_pass(c, lo, mid, sa, oa, ha), || first_pass(c, mid, hi, sb, ob, hb));
         return a + b;
     }
     let p = &c.sys.particles;
@@ -121,8 +209,24 @@ fn first_pass<I: PairInteraction>(c: &Ctx<'_, I>, lo: usize, hi: usize, slots: &
             let j = c.nl.partner[k] as usize;
             let r = c.sys.domain.minimum_image(p.x[j] - xi);
             let slot = &mut slots[k - base];
-            match c.inter.pair(ki, p.kind[j], si, &c.sites[j], r) {
-                Some(t) => {
+            let pair = c.inter.pair(ki, p.kind[j], si, &c.sites[j], r);
+            if let Some(fs) = c.friction {
+                let h = &mut hist[k - base];
+                match pair {
+                    Some(_) => {}
+                    None if h.active => {
+                        let law = fs.friction.law(ki, p.kind[j]);
+                        sums.friction.dissipated += 0.5 * law.k_t * h.xi.length_squared();
+                        *h = friction::History::default();
+                    }
+                    None => {}
+                }
+            }
+            match pair {
+                Some(mut t) => {
+                    if let Some(fs) = c.friction {
+                        apply_friction(fs, c.sys, i, j, r, &mut t, &mut hist[k - base], &mut sums.friction);
+                    }
                     fi += t.force_i;
                     ti += t.torque_i;
                     *slot = Slot { f: t.force_i, tj: t.torque_j };
@@ -146,8 +250,15 @@ fn first_pass<I: PairInteraction>(c: &Ctx<'_, I>, lo: usize, hi: usize, slots: &
     sums
 }
 
-/// Evaluate all pair forces and torques into `sys.particles.f` / `.torque` (overwritten).
-pub fn compute_forces<I: PairInteraction>(inter: &I, sys: &mut System, nl: &NeighborList, work: &mut ForceWork<I::Site>) -> PairSums {
+/// Evaluate all pair forces and torques into `sys.particles.f` / `.torque` (overwritten),
+/// with friction when `friction` is given (its history aligned with the list's pairs).
+pub fn compute_forces<I: PairInteraction>(
+    inter: &I,
+    sys: &mut System,
+    nl: &NeighborList,
+    work: &mut ForceWork<I::Site>,
+    friction: Option<(&friction::FrictionStep<'_>, &mut [friction::History])>,
+) -> PairSums {
     let n = sys.len();
     {
         let p = &sys.particles;
@@ -157,11 +268,18 @@ pub fn compute_forces<I: PairInteraction>(inter: &I, sys: &mut System, nl: &Neig
     work.slots.resize(nl.pairs(), Slot::default());
     work.own.resize(n, (DVec3::ZERO, DVec3::ZERO));
     let sums = {
-        let c = Ctx { inter, sys: &*sys, nl, sites: &work.sites };
+        let (fs, hist) = match friction {
+            Some((fs, h)) => {
+                assert_eq!(h.len(), nl.pairs(), "friction history aligned with the neighbour list");
+                (Some(fs), h)
+            }
+            None => (None, &mut [][..]),
+        };
+        let c = Ctx { inter, sys: &*sys, nl, sites: &work.sites, friction: fs };
         if n == 0 {
             PairSums::default()
         } else {
-            first_pass(&c, 0, n, &mut work.slots, &mut work.own)
+            first_pass(&c, 0, n, &mut work.slots, &mut work.own, hist)
         }
     };
     let slots = &work.slots;

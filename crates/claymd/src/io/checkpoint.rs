@@ -12,7 +12,7 @@ use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"CLAYMDCK";
 /// Checkpoint format version; bumped whenever [`Checkpoint`] changes.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// Everything a resumed run needs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -31,8 +31,12 @@ pub struct Checkpoint {
     pub thermo_bytes: u64,
     /// byte length of dump.lammpstrj at this step
     pub dump_bytes: u64,
-    /// work done by the thermostat so far (1e-15 J)
+    /// energy removed by the thermostat so far (1e-15 J)
     pub w_damping: f64,
+    /// energy dissipated by friction so far (1e-15 J)
+    pub w_friction: f64,
+    /// friction contacts (i, j, ξ) in neighbour-list order
+    pub contacts: Vec<(u32, u32, crate::math::DVec3)>,
 }
 
 /// Encode and write atomically.

@@ -21,6 +21,9 @@ pub struct Config {
     pub system: SystemConfig,
     /// the pair interaction
     pub interaction: InteractionConfig,
+    /// interparticle friction (clay potential only)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<FrictionConfig>,
     /// time integration
     #[serde(default)]
     pub integrator: IntegratorConfig,
@@ -234,6 +237,58 @@ pub struct CoeffConfig {
     pub well_i: [f64; 3],
     /// relative well depths of type J
     pub well_j: [f64; 3],
+}
+
+/// `[friction]`: the Coulomb spring–slider (SPEC §4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionConfig {
+    /// Coulomb coefficient μ
+    pub mu: f64,
+    /// friction cut-off (µm; 0.2 = 200 nm): active while h ≤ h_f
+    pub h_f: f64,
+    /// tangential stiffness (1e-3 N/m; 1e5 = 100 N/m)
+    #[serde(default = "default_k_t")]
+    pub k_t: f64,
+    /// tangential damping rate (1/µs)
+    #[serde(default)]
+    pub gamma_t: f64,
+    /// `rotate-rescale` (default) or `project`
+    #[serde(default)]
+    pub tangent_update: crate::interaction::friction::TangentUpdate,
+    /// include the affine part of the relative motion when the box deforms (default true)
+    #[serde(default = "default_true")]
+    pub affine_slip: bool,
+    /// `midpoint` (default) or `reference`
+    #[serde(default)]
+    pub contact_point: crate::interaction::friction::ContactPoint,
+    /// per-type-pair overrides
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pair: Vec<FrictionPairConfig>,
+}
+
+/// `[[friction.pair]]`: overrides for one pair of particle types.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionPairConfig {
+    /// particle types [I, J] (of the data file, from 1)
+    pub types: [u32; 2],
+    /// μ
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu: Option<f64>,
+    /// h_f (µm)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub h_f: Option<f64>,
+    /// k_t (1e-3 N/m)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k_t: Option<f64>,
+    /// γ_t (1/µs)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma_t: Option<f64>,
+}
+
+fn default_k_t() -> f64 {
+    1e5
 }
 
 /// `[integrator]`.
@@ -778,6 +833,37 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
     match i.kind {
         InteractionKind::GayBerne => validate_gay_berne(i, &mut p),
         InteractionKind::Clay => validate_clay_keys(i, &mut p),
+    }
+    if let Some(f) = &c.friction {
+        if c.interaction.kind != InteractionKind::Clay {
+            p.push("friction", "(given)", "friction needs the surface gap of kind = \"clay\"");
+        }
+        let law = |p: &mut Problems, base: &str, mu: Option<f64>, h_f: Option<f64>, k_t: Option<f64>, g: Option<f64>| {
+            if let Some(mu) = mu {
+                p.range(&format!("{base}.mu"), mu, 0.0, 100.0);
+            }
+            if let Some(h) = h_f {
+                if !(h.is_finite() && h > 0.0 && h <= 10.0) {
+                    p.push(format!("{base}.h_f"), h, "must be in (0, 10] µm (0.2 = 200 nm)");
+                }
+            }
+            if let Some(k) = k_t {
+                p.positive(&format!("{base}.k_t"), k);
+            }
+            if let Some(g) = g {
+                p.range(&format!("{base}.gamma_t"), g, 0.0, 1e12);
+            }
+        };
+        law(&mut p, "friction", Some(f.mu), Some(f.h_f), Some(f.k_t), Some(f.gamma_t));
+        for (n, fp) in f.pair.iter().enumerate() {
+            let base = format!("friction.pair[{n}]");
+            for (k, &t) in fp.types.iter().enumerate() {
+                if t == 0 {
+                    p.push(format!("{base}.types[{k}]"), t, "types count from 1");
+                }
+            }
+            law(&mut p, &base, fp.mu, fp.h_f, fp.k_t, fp.gamma_t);
+        }
     }
     let dt = c.integrator.timestep;
     if !(dt.is_finite() && dt > 0.0 && dt <= 1.0) {

@@ -42,6 +42,14 @@ pub const COLUMNS: &[&str] = &[
     "ef",
     "ee",
     "coordination",
+    "contacts",
+    "sliding_fraction",
+    "mobilised",
+    "e_spring",
+    "w_friction",
+    "w_damping",
+    "w_box",
+    "econserved",
     "pairs",
     "neigh_builds",
 ];
@@ -104,6 +112,23 @@ impl ThermoWriter {
             t.assoc[2],
             t.coordination,
         ];
+        for v in vals {
+            l.push(',');
+            fmt_f64(v, l);
+        }
+        l.push(',');
+        l.push_str(&t.contacts.to_string());
+        let ledger = [
+            t.sliding_fraction,
+            t.mobilised,
+            t.e_spring,
+            t.w_friction,
+            t.w_damping,
+            t.w_box,
+            // kinetic + potential + spring + dissipated (friction, damping) − box work
+            t.pe + t.ke_trans + t.ke_rot + t.e_spring + t.w_friction + t.w_damping - t.w_box,
+        ];
+        let vals = ledger;
         for v in vals {
             l.push(',');
             fmt_f64(v, l);

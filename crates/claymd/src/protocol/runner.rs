@@ -11,6 +11,7 @@ use crate::dlvo::DomainPair;
 use crate::error::{Error, Result};
 use crate::integrate::{final_integrate, initial_integrate, Langevin, Rotation};
 use crate::interaction::clay::{Clay, ClayParams, ClaySite};
+use crate::interaction::friction::{carry_history, Friction, FrictionLaw, FrictionStep, History};
 use crate::interaction::gay_berne::{GayBerne, GbPairCoeff, GbSite, GbType};
 use crate::interaction::{compute_forces, ForceWork, PairSums};
 use crate::io::checkpoint::{self, Checkpoint};
@@ -163,11 +164,11 @@ impl Model {
         }
     }
 
-    /// Pair forces and torques into the system.
-    pub fn compute(&mut self, sys: &mut System, nl: &NeighborList) -> PairSums {
+    /// Pair forces and torques into the system, with friction when given.
+    pub fn compute(&mut self, sys: &mut System, nl: &NeighborList, friction: Option<(&FrictionStep<'_>, &mut [History])>) -> PairSums {
         match self {
-            Model::GayBerne { pot, work } => compute_forces(pot, sys, nl, work),
-            Model::Clay { pot, work } => compute_forces(&**pot, sys, nl, work),
+            Model::GayBerne { pot, work } => compute_forces(pot, sys, nl, work, friction),
+            Model::Clay { pot, work } => compute_forces(&**pot, sys, nl, work, friction),
         }
     }
 
@@ -216,8 +217,66 @@ pub struct Simulation {
     pub thermostat: Option<Langevin>,
     /// totals of the last force evaluation
     pub last: PairSums,
-    /// work done by the thermostat so far (1e-15 J)
+    /// energy removed by the thermostat/damping so far, −∫ F_L·v dt (1e-15 J)
     pub w_damping: f64,
+    /// friction model, when on
+    pub friction: Option<Friction>,
+    /// friction history, aligned with the neighbour list's pairs
+    pub history: Vec<History>,
+    /// energy dissipated by friction so far (1e-15 J)
+    pub w_friction: f64,
+    /// work done on the system by the box, −∫ σ dV (1e-15 J); zero while the box is fixed
+    pub w_box: f64,
+    /// box strain rate (1/µs), used by `affine_slip`
+    pub strain_rate: DVec3,
+    omega: Vec<DVec3>,
+    setup_done: bool,
+}
+
+/// The friction model of a configuration (`[friction]`), checked against the clay gap cut-off.
+pub fn friction_from_config(config: &Config, species: &[Species]) -> Result<Option<Friction>> {
+    let Some(f) = &config.friction else { return Ok(None) };
+    let nt = species.len();
+    let base = FrictionLaw { mu: f.mu, h_f: f.h_f, k_t: f.k_t, gamma_t: f.gamma_t };
+    let mut laws = vec![base; nt * nt];
+    let bad = |path: String, value: String, allowed: String| Error::ConfigInvalid {
+        path: "friction".into(),
+        problems: vec![crate::error::ConfigProblem { path, value, allowed }],
+    };
+    for (n, p) in f.pair.iter().enumerate() {
+        let (i, j) = (p.types[0] as usize, p.types[1] as usize);
+        if i > nt || j > nt {
+            return Err(bad(format!("friction.pair[{n}].types"), format!("{:?}", p.types), format!("the system has {nt} type(s)")));
+        }
+        let mut l = base;
+        l.mu = p.mu.unwrap_or(l.mu);
+        l.h_f = p.h_f.unwrap_or(l.h_f);
+        l.k_t = p.k_t.unwrap_or(l.k_t);
+        l.gamma_t = p.gamma_t.unwrap_or(l.gamma_t);
+        laws[(i - 1) * nt + (j - 1)] = l;
+        laws[(j - 1) * nt + (i - 1)] = l;
+    }
+    // friction needs h_f ≤ the gap cut-off r_c − (a_i + b_i + a_j + b_j)/2 (SPEC §2.7)
+    if let Some(cut) = config.interaction.cutoff {
+        for i in 0..nt {
+            for j in 0..nt {
+                let gap_cut = cut - 0.5 * (species[i].radii.x + species[i].radii.y + species[j].radii.x + species[j].radii.y);
+                let h_f = laws[i * nt + j].h_f;
+                if h_f > gap_cut + 1e-12 {
+                    return Err(bad(
+                        "friction.h_f".into(),
+                        h_f.to_string(),
+                        format!(
+                            "must not exceed the gap cut-off r_c − d_e = {gap_cut} µm of types [{}, {}]; raise interaction.cutoff",
+                            i + 1,
+                            j + 1
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(Some(Friction { laws, ntypes: nt, update: f.tangent_update, affine_slip: f.affine_slip, contact_point: f.contact_point }))
 }
 
 /// Build the initial system of a configuration (data file or lattice, then velocities).
@@ -242,6 +301,7 @@ impl Simulation {
     /// A simulation of `system` with the settings of `config` (no forces computed yet).
     pub fn new(config: &Config, system: System) -> Result<Self> {
         let model = Model::from_config(&config.interaction, &system.species)?;
+        let friction = friction_from_config(config, &system.species)?;
         let nl = NeighborList::new(model.cutoff(), config.neighbor.skin);
         let t = &config.thermostat;
         let thermostat = (t.kind == ThermostatKind::Langevin).then_some(Langevin {
@@ -260,6 +320,13 @@ impl Simulation {
             thermostat,
             last: PairSums::default(),
             w_damping: 0.0,
+            friction,
+            history: Vec::new(),
+            w_friction: 0.0,
+            w_box: 0.0,
+            strain_rate: DVec3::ZERO,
+            omega: Vec::new(),
+            setup_done: false,
         })
     }
 
@@ -267,15 +334,66 @@ impl Simulation {
     pub fn setup(&mut self) -> Result<()> {
         self.nl.build(&mut self.system)?;
         prepare::check_overlaps(&self.system, &self.nl)?;
+        if self.friction.is_some() {
+            self.history = vec![History::default(); self.nl.pairs()];
+        }
         self.forces();
         self.check_state()
     }
 
     fn forces(&mut self) {
-        self.last = self.model.compute(&mut self.system, &self.nl);
-        if let Some(th) = &self.thermostat {
-            self.w_damping += th.apply(&mut self.system, self.dt) * self.dt;
+        let increment = self.setup_done;
+        self.setup_done = true;
+        match &self.friction {
+            Some(fr) => {
+                let sys = &self.system;
+                self.omega.resize(sys.len(), DVec3::ZERO);
+                self.omega.par_iter_mut().enumerate().for_each(|(k, w)| *w = sys.omega(k));
+                let fs = FrictionStep { friction: fr, omega: &self.omega, strain_rate: self.strain_rate, dt: self.dt, increment };
+                self.last = self.model.compute(&mut self.system, &self.nl, Some((&fs, &mut self.history)));
+                self.w_friction += self.last.friction.dissipated;
+            }
+            None => self.last = self.model.compute(&mut self.system, &self.nl, None),
         }
+        if let Some(th) = &self.thermostat {
+            self.w_damping -= th.apply(&mut self.system, self.dt) * self.dt;
+        }
+    }
+
+    /// Rebuild the neighbour list, carrying the friction history over.
+    fn rebuild(&mut self) -> Result<()> {
+        if self.friction.is_some() {
+            let (start, partner) = (std::mem::take(&mut self.nl.start), std::mem::take(&mut self.nl.partner));
+            self.nl.build(&mut self.system)?;
+            self.history = carry_history(&start, &partner, &self.history, &self.nl.start, &self.nl.partner);
+            Ok(())
+        } else {
+            self.nl.build(&mut self.system)
+        }
+    }
+
+    /// Active contacts as (i, j, ξ), in list order (for checkpoints).
+    pub fn contacts(&self) -> Vec<(u32, u32, DVec3)> {
+        self.history.iter().enumerate().filter(|(_, h)| h.active).map(|(k, h)| (self.nl.first[k], self.nl.partner[k], h.xi)).collect()
+    }
+
+    /// Restore the history from (i, j, ξ) after the list was restored.
+    pub fn restore_contacts(&mut self, contacts: &[(u32, u32, DVec3)]) {
+        if self.friction.is_none() {
+            return;
+        }
+        let n = self.system.len();
+        let mut start = vec![0u32; n + 1];
+        for &(i, _, _) in contacts {
+            start[i as usize + 1] += 1;
+        }
+        for k in 0..n {
+            start[k + 1] += start[k];
+        }
+        let partner: Vec<u32> = contacts.iter().map(|c| c.1).collect();
+        let old: Vec<History> = contacts.iter().map(|c| History { xi: c.2, active: true }).collect();
+        self.history = carry_history(&start, &partner, &old, &self.nl.start, &self.nl.partner);
+        self.setup_done = true;
     }
 
     /// Advance one step.
@@ -284,16 +402,20 @@ impl Simulation {
         self.system.time = self.system.step as f64 * self.dt;
         initial_integrate(&mut self.system, self.dt, self.rotation);
         if self.nl.needs_rebuild(&self.system) {
-            self.nl.build(&mut self.system)?;
+            self.rebuild()?;
         }
         self.forces();
         final_integrate(&mut self.system, self.dt);
         self.check_state()
     }
 
-    /// Observables of the current step.
+    /// Observables of the current step, with the energy ledger.
     pub fn thermo(&self) -> Thermo {
-        analysis::measure(&self.system, &self.last)
+        let mut t = analysis::measure(&self.system, &self.last);
+        t.w_friction = self.w_friction;
+        t.w_damping = self.w_damping;
+        t.w_box = self.w_box;
+        t
     }
 
     /// Detect a blow-up: any non-finite coordinate, velocity, force or torque, or a particle
@@ -432,6 +554,8 @@ impl Driver {
         sim.nl.restore(ck.neighbor, &sim.system.domain)?;
         sim.nl.builds = ck.neighbor_builds;
         sim.w_damping = ck.w_damping;
+        sim.w_friction = ck.w_friction;
+        sim.restore_contacts(&ck.contacts);
         // cut the appended outputs back to the checkpoint so that no row appears twice
         for (f, len) in [(files::THERMO, ck.thermo_bytes), (files::DUMP, ck.dump_bytes)] {
             let p = out_dir.join(f);
@@ -465,6 +589,8 @@ impl Driver {
             thermo_bytes: len(files::THERMO)?,
             dump_bytes: len(files::DUMP)?,
             w_damping: self.sim.w_damping,
+            w_friction: self.sim.w_friction,
+            contacts: self.sim.contacts(),
         };
         checkpoint::write(&self.out_dir.join(files::CHECKPOINT), &ck)
     }
