@@ -107,7 +107,9 @@ pub fn clay_columns(cols: usize, per_col: usize, seed: u64) -> crate::system::Sy
 
 /// A set-up simulation of the dense clay benchmark, with optional friction-free overrides.
 pub fn clay_dense(cols: usize, per_col: usize, temperature: f64, overrides: &[String]) -> Result<Simulation> {
-    let dir = std::env::temp_dir().join(format!("claymd-bench-{}-{cols}-{per_col}", std::process::id()));
+    static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("claymd-bench-{}-{call}-{cols}-{per_col}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| crate::Error::io(&dir, e))?;
     let sys = clay_columns(cols, per_col, 99);
     let data = dir.join("columns.data");

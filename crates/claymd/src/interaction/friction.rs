@@ -65,7 +65,7 @@ pub fn slider(
     update: TangentUpdate,
     increment: bool,
 ) -> SliderStep {
-    let mut dissipated = 0.0;
+    let e_before = 0.5 * k_t * xi.length_squared();
     let mut s_before_projection = xi.length();
     if increment {
         match update {
@@ -83,9 +83,7 @@ pub fn slider(
             TangentUpdate::Project => {
                 *xi += dt * v_t;
                 s_before_projection = xi.length();
-                let before = xi.length_squared();
                 *xi -= xi.dot(n) * n;
-                dissipated += 0.5 * k_t * (before - xi.length_squared());
             }
         }
     }
@@ -95,19 +93,17 @@ pub fn slider(
     if mag > f_crit {
         sliding = true;
         if s_before_projection != 0.0 {
-            let before = xi.length_squared();
             let scale = f_crit / mag;
             *xi = -(scale * f + damp * v_t) / k_t;
             f *= scale;
-            dissipated += 0.5 * k_t * (before - xi.length_squared()).max(0.0);
         } else {
             f = DVec3::ZERO;
         }
     }
-    if increment {
-        // damping power F_damp·v_t dissipated (the part of the capped force that is damping)
-        dissipated += damp * v_t.length_squared() * dt * if sliding && mag > 0.0 { f_crit / mag } else { 1.0 };
-    }
+    // energy balance of the step: the work the bodies lose to the contact, −F_t·v_t Δt, minus
+    // the change of the spring energy. It is ≥ 0 (slip, damping, projection and the O(Δt²)
+    // discretisation loss ½k_t|v_tΔt|²); clamped at 0 against round-off.
+    let dissipated = if increment { (-f.dot(v_t) * dt - (0.5 * k_t * xi.length_squared() - e_before)).max(0.0) } else { 0.0 };
     SliderStep { force: f, sliding, dissipated }
 }
 

@@ -1,0 +1,160 @@
+//! Friction in whole systems (SPEC §4): μ = 0 equals the friction-free path bitwise, h > h_f
+//! gives no friction and clears the history, Newton's third law and angular momentum with
+//! friction, invariance under a global rotation, and the energy ledger.
+
+use claymd::bench::clay_dense;
+use claymd::protocol::runner::Simulation;
+
+fn columns(friction: &[&str], temperature: f64) -> Simulation {
+    let o: Vec<String> = friction.iter().map(|s| s.to_string()).collect();
+    clay_dense(3, 20, temperature, &o).unwrap()
+}
+
+#[test]
+fn zero_mu_is_bitwise_equal_to_the_friction_free_path() {
+    let mut a = columns(&[], 1e6);
+    let mut b = columns(&["friction.mu=0.0", "friction.h_f=0.2"], 1e6);
+    for _ in 0..1000 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    assert!(b.thermo().contacts > 0, "the friction path ran on real contacts");
+    assert!(a.system == b.system, "μ = 0 changed the trajectory");
+}
+
+#[test]
+fn energy_ledger_is_conserved_and_dissipation_never_decreases() {
+    let mut sim = columns(&["friction.mu=0.5", "friction.h_f=0.2"], 1e6);
+    let (mut lo, mut hi, mut pe) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+    let mut last_w = 0.0;
+    let steps = 10_000;
+    let mut sliding_seen = 0u64;
+    for n in 0..=steps {
+        if n > 0 {
+            sim.step().unwrap();
+        }
+        let t = sim.thermo();
+        let e = t.pe + t.ke_trans + t.ke_rot + t.e_spring + t.w_friction + t.w_damping - t.w_box;
+        lo = lo.min(e);
+        hi = hi.max(e);
+        pe += t.pe.abs();
+        assert!(t.w_friction >= last_w, "w_friction decreased at step {n}");
+        last_w = t.w_friction;
+        sliding_seen += (t.sliding_fraction > 0.0) as u64;
+    }
+    let err = (hi - lo) / (pe / (steps + 1) as f64);
+    let t = sim.thermo();
+    eprintln!(
+        "ledger error {err:e}; w_friction {:e}, e_spring {:e}, contacts {}, steps with sliding {sliding_seen}",
+        t.w_friction, t.e_spring, t.contacts
+    );
+    assert!(t.w_friction > 0.0 && sliding_seen > 0, "friction acted and slipped");
+    assert!(err <= 1e-4, "kinetic + potential + e_spring + w_friction varies by {err:e}");
+}
+
+fn pair_config(data: &str, extra: &[&str]) -> Simulation {
+    static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("claymd-fric-{}-{call}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("pair.data"), data).unwrap();
+    let cfg = "[system]\ndata = \"pair.data\"\n[interaction]\nkind = \"clay\"\npreset = \"kaolinite-ph4\"\n[integrator]\ntimestep = 0.00001\n[neighbor]\nskin = 0.1\n[friction]\nmu = 0.5\nh_f = 0.2\n";
+    let o: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+    let lc = claymd::io::config::LoadedConfig::from_str(cfg, "<test>", &dir, "t", &o).unwrap();
+    let sys = claymd::protocol::runner::initial_system(&lc).unwrap();
+    let mut sim = Simulation::new(&lc.config, sys).unwrap();
+    sim.setup().unwrap();
+    sim
+}
+
+/// Two platelets in a 20 µm box, face to face at a gap of ≈ 30 nm (pH 4: Si of 1 faces Af of 2,
+/// attractive), the upper one tilted and sliding sideways and spinning.
+fn sliding_pair(q: [f64; 4], lateral: [f64; 3], spin: [f64; 3], z2: f64) -> String {
+    format!(
+        "two platelets\n\n2 atoms\n2 ellipsoids\n1 atom types\n\n0 20 xlo xhi\n0 20 ylo yhi\n0 20 zlo zhi\n\nAtoms\n\n1 1 1 2.6 10 10 10\n2 1 1 2.6 10.2 10.1 {z2}\n\nEllipsoids\n\n1 2 2 0.2 1 0 0 0\n2 2 2 0.2 {} {} {} {}\n\nVelocities\n\n1 0 0 0 0 0 0\n2 {} {} {} {} {} {}\n",
+        q[0], q[1], q[2], q[3], lateral[0], lateral[1], lateral[2], spin[0], spin[1], spin[2]
+    )
+}
+
+#[test]
+fn newton_third_law_and_angular_momentum_hold_with_friction() {
+    let a = 0.02f64;
+    let data = sliding_pair([(a / 2.0).cos(), (a / 2.0).sin(), 0.0, 0.0], [0.3, -0.2, 0.0], [0.001, 0.002, 0.003], 10.23);
+    let mut sim = pair_config(&data, &[]);
+    let mut checked = 0;
+    for _ in 0..400 {
+        sim.step().unwrap();
+        let p = &sim.system.particles;
+        if sim.thermo().contacts == 0 {
+            continue;
+        }
+        checked += 1;
+        let f = p.f[0] + p.f[1];
+        let scale = p.f[0].length();
+        assert!(f.length() <= 1e-12 * scale, "Σ F = {f:?}");
+        // unwrapped positions (the box is large; nothing crosses it)
+        let l = p.torque[0] + p.torque[1] + p.x[0].cross(p.f[0]) + p.x[1].cross(p.f[1]);
+        assert!(l.length() <= 1e-10 * scale * p.x[1].length(), "Σ τ + x × F = {l:?}");
+    }
+    assert!(checked > 100, "the pair was a frictional contact");
+}
+
+#[test]
+fn no_friction_beyond_h_f_and_the_history_is_cleared() {
+    // h_f = 10 nm: the pair at ≈ 30 nm feels no friction
+    let data = sliding_pair([1.0, 0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.0; 3], 10.23);
+    let mut far = pair_config(&data, &["friction.h_f=0.01"]);
+    let mut none = pair_config(&data, &["friction.mu=0.0"]);
+    for _ in 0..200 {
+        far.step().unwrap();
+        none.step().unwrap();
+    }
+    assert_eq!(far.thermo().contacts, 0);
+    assert!(far.system == none.system, "h > h_f must give the friction-free motion");
+    // a contact that separates past h_f loses its history (and its spring energy is dissipated)
+    let data = sliding_pair([1.0, 0.0, 0.0, 0.0], [0.3, 0.0, 2.0], [0.0; 3], 10.21);
+    let mut sim = pair_config(&data, &["friction.h_f=0.05"]);
+    sim.step().unwrap();
+    assert!(sim.history.iter().any(|h| h.active && h.xi.length() > 0.0), "contact with a stretched spring");
+    for _ in 0..3000 {
+        sim.step().unwrap();
+        if sim.thermo().contacts == 0 {
+            break;
+        }
+    }
+    assert_eq!(sim.thermo().contacts, 0, "the platelets separated beyond h_f");
+    assert!(sim.history.iter().all(|h| !h.active && h.xi == claymd::math::DVec3::ZERO), "history cleared");
+    assert!(sim.w_friction > 0.0);
+}
+
+#[test]
+fn friction_is_invariant_under_a_global_rotation() {
+    use claymd::math::{DVec3, Quat};
+    let a = 0.02f64;
+    let q2 = Quat::new((a / 2.0).cos(), (a / 2.0).sin(), 0.0, 0.0);
+    let (v2, w2) = (DVec3::new(0.3, -0.2, 0.0), DVec3::new(0.001, 0.002, 0.003));
+    let g = Quat::from_axis_angle(DVec3::new(0.3, -0.5, 0.8).normalize(), 0.9);
+    let rm = g.to_mat();
+    let c = DVec3::splat(10.0);
+    let x2 = DVec3::new(10.2, 10.1, 10.23);
+    let rot = |x: DVec3| c + rm * (x - c);
+    let build = |q1: Quat, q2: Quat, x2: DVec3, v2: DVec3, w2: DVec3| {
+        sliding_pair([q2.w, q2.x, q2.y, q2.z], v2.to_array(), w2.to_array(), x2.z)
+            .replace("1 2 2 0.2 1 0 0 0", &format!("1 2 2 0.2 {} {} {} {}", q1.w, q1.x, q1.y, q1.z))
+            .replace("2 1 1 2.6 10.2 10.1", &format!("2 1 1 2.6 {} {}", x2.x, x2.y))
+    };
+    let mut a_sim = pair_config(&build(Quat::IDENTITY, q2, x2, v2, w2), &[]);
+    let mut b_sim = pair_config(&build(g, g * q2, rot(x2), rm * v2, rm * w2), &["neighbor.skin=0.11"]);
+    for _ in 0..300 {
+        a_sim.step().unwrap();
+        b_sim.step().unwrap();
+    }
+    assert!(a_sim.thermo().contacts > 0);
+    let (pa, pb) = (&a_sim.system.particles, &b_sim.system.particles);
+    for k in 0..2 {
+        let scale = pa.f[k].length();
+        assert!((rm * pa.f[k] - pb.f[k]).length() <= 1e-8 * scale, "force rotates with the configuration");
+        assert!((rot(pa.x[k]) - pb.x[k]).length() <= 1e-10);
+    }
+    assert!((a_sim.thermo().e_spring - b_sim.thermo().e_spring).abs() <= 1e-9 * a_sim.thermo().e_spring.abs());
+}
