@@ -158,3 +158,67 @@ fn friction_is_invariant_under_a_global_rotation() {
     }
     assert!((a_sim.thermo().e_spring - b_sim.thermo().e_spring).abs() <= 1e-9 * a_sim.thermo().e_spring.abs());
 }
+
+fn slide_rows() -> Vec<Vec<f64>> {
+    use claymd::io::config::LoadedConfig;
+    use claymd::protocol::runner::Driver;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/friction/slide.toml");
+    let lc = LoadedConfig::from_file(&path, &[]).unwrap();
+    let dir = std::env::temp_dir().join(format!("claymd-slide-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let prov = claymd::io::provenance::Provenance {
+        claymd_version: "test".into(),
+        git_commit: None,
+        command_line: vec![],
+        seeds: vec![],
+        threads: 1,
+        start_time: String::new(),
+        host: None,
+    };
+    let mut d = Driver::start(&lc, &dir, false, &prov).unwrap();
+    d.run(&std::sync::atomic::AtomicBool::new(false), &mut |_, _| {}).unwrap();
+    let text = std::fs::read_to_string(dir.join("slide.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), "time,disp_x,disp_y,fn,mu_fn,ft_x,ft_y,ft_z,ft,sliding");
+    let rows = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let _ = std::fs::remove_dir_all(&dir);
+    rows
+}
+
+#[test]
+fn sliding_example_shows_the_spring_slider_loop() {
+    // columns: 0 time, 1 disp_x, 2 disp_y, 3 fn, 4 mu_fn, 5 ft_x, 6 ft_y, 7 ft_z, 8 ft, 9 sliding
+    let rows = slide_rows();
+    let k_t = 1e5;
+    assert_eq!(rows.len(), 8501);
+    // never above the Coulomb cap; at the cap whenever sliding
+    for (n, r) in rows.iter().enumerate() {
+        assert!(r[8] <= r[4] * (1.0 + 1e-12), "row {n}: |F_t| {} > μ|F_n| {}", r[8], r[4]);
+        if r[9] == 1.0 {
+            assert!((r[8] - r[4]).abs() <= 1e-12 * r[4], "row {n}: sliding below the cap");
+        }
+    }
+    // segments (rows = steps of 1e-5 µs): rest to 500, +x to 2500, −x to 6500, +y to 8500
+    let first_slide = |from: usize, to: usize| (from..to).find(|&n| rows[n][9] == 1.0);
+    for (from, to) in [(501, 2500), (2501, 6500), (6501, 8500)] {
+        let s = first_slide(from, to).expect("every segment reaches the cap and slides");
+        assert!((s..=to).all(|n| rows[n][9] == 1.0), "stays at the cap once sliding in segment {from}..{to}");
+    }
+    // sticking: the slope dF_t/d(displacement) is −k_t from step to step. The spring integrates
+    // the tangential velocity v_t, not the platelet's velocity v: the centre line tilts by
+    // θ ≈ disp/r ≈ 1e-3 and the pressed platelet moves slowly in z, so v_t and v differ at
+    // order θ·v_z/v_x (measured: 7.5e-8 before the first slip, 2.1e-6 after the reversal)
+    let check_slope = |start: usize, end: usize, comp: usize| {
+        for n in start..end - 1 {
+            let slope = (rows[n + 1][5 + comp] - rows[n][5 + comp]) / (rows[n + 1][1 + comp] - rows[n][1 + comp]);
+            assert!((slope / -k_t - 1.0).abs() <= 1e-5, "row {n}: slope {slope} vs −k_t");
+        }
+    };
+    let s1 = first_slide(501, 2500).unwrap();
+    assert!(s1 > 1000, "sticks for ≈ μ|F_n|/(k_t v) = 620 steps");
+    check_slope(500, s1, 0);
+    // reversal: unloading with slope k_t from the cap, through zero, until it slides the other way
+    let s2 = first_slide(2501, 6500).unwrap();
+    check_slope(2500, s2, 0);
+    assert!(rows[s2][5] > 0.0 && rows[2500][5] < 0.0, "the force reverses");
+}

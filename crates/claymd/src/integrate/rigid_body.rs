@@ -39,6 +39,10 @@ pub fn initial_integrate(sys: &mut System, dt: f64, rotation: Rotation) {
             *v += (0.5 * dt / s.mass) * *f;
             *x += dt * *v;
             *l += (0.5 * dt) * *t;
+            // a body without angular momentum does not turn (and keeps q bit for bit)
+            if *l == DVec3::ZERO {
+                return;
+            }
             match rotation {
                 Rotation::Richardson => richardson(q, *l, s.inertia, 0.5 * dt),
                 Rotation::NoSquish => no_squish(q, *l, s.inertia, dt),

@@ -241,6 +241,19 @@ impl std::ops::AddAssign for FrictionSums {
     }
 }
 
+/// The frictional contact of the traced particle in one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TraceRecord {
+    /// |F_n| (normal component of the conservative force, 1e-9 N)
+    pub f_n: f64,
+    /// μ|F_n|
+    pub mu_f_n: f64,
+    /// tangential force on the traced particle
+    pub f_t: DVec3,
+    /// at the Coulomb cap
+    pub sliding: bool,
+}
+
 /// What the force loop needs to apply friction in one step.
 pub struct FrictionStep<'a> {
     /// the model
@@ -253,6 +266,8 @@ pub struct FrictionStep<'a> {
     pub dt: f64,
     /// false in the setup force call: the history is not incremented
     pub increment: bool,
+    /// particle index whose contact is recorded, and where
+    pub trace: Option<(usize, &'a std::sync::Mutex<Option<TraceRecord>>)>,
 }
 
 /// Carry the history of pairs present in both lists over a neighbour-list rebuild. Rows of

@@ -168,6 +168,7 @@ fn apply_friction(
     let (mi, mj) = (sys.mass(i), sys.mass(j));
     let m_eff = mi * mj / (mi + mj);
     let f_crit = law.mu * t.force_i.dot(n).abs();
+    let cons_force = t.force_i;
     let s = friction::slider(&mut hist.xi, n, v_t, f_crit, law.k_t, m_eff * law.gamma_t, fs.dt, fs.friction.update, fs.increment);
     t.force_i += s.force;
     t.torque_i += arm_i.cross(s.force);
@@ -179,6 +180,15 @@ fn apply_friction(
     }
     sums.e_spring += 0.5 * law.k_t * hist.xi.length_squared();
     sums.dissipated += s.dissipated;
+    if let Some((k, rec)) = fs.trace {
+        if k == i || k == j {
+            let f_t = if k == i { s.force } else { -s.force };
+            let f_n = cons_force.dot(n).abs();
+            if let Ok(mut r) = rec.lock() {
+                *r = Some(friction::TraceRecord { f_n, mu_f_n: f_crit, f_t, sliding: s.sliding });
+            }
+        }
+    }
 }
 
 fn first_pass<I: PairInteraction>(

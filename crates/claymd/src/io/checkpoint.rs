@@ -37,6 +37,10 @@ pub struct Checkpoint {
     pub w_friction: f64,
     /// friction contacts (i, j, ξ) in neighbour-list order
     pub contacts: Vec<(u32, u32, crate::math::DVec3)>,
+    /// byte length of the trace file at this step (0 without a trace)
+    pub trace_bytes: u64,
+    /// start position of the traced particle
+    pub trace_x0: crate::math::DVec3,
 }
 
 /// Encode and write atomically.

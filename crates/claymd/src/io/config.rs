@@ -36,6 +36,9 @@ pub struct Config {
     /// run length and threads
     #[serde(default)]
     pub run: RunConfig,
+    /// prescribed motion of chosen particles
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub motion: Vec<MotionConfig>,
     /// output files
     #[serde(default)]
     pub output: OutputConfig,
@@ -291,6 +294,39 @@ fn default_k_t() -> f64 {
     1e5
 }
 
+/// `[[motion]]`: prescribed motion of particles chosen by id (as LAMMPS `fix move`,
+/// `fix setforce` and `fix addforce`): the listed velocity components follow a schedule of
+/// segments (their forces are discarded), the other components stay free and feel
+/// `add_force`; `fix_orientation` holds the orientation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionConfig {
+    /// particle ids
+    pub ids: Vec<u64>,
+    /// prescribed velocity components, any of `"x"`, `"y"`, `"z"`
+    #[serde(default)]
+    pub prescribe: Vec<String>,
+    /// hold the orientation fixed (zero torque and angular momentum)
+    #[serde(default)]
+    pub fix_orientation: bool,
+    /// constant force added to the free components (1e-9 N)
+    #[serde(default)]
+    pub add_force: [f64; 3],
+    /// velocity schedule; after the last segment the prescribed components are at rest
+    #[serde(default)]
+    pub segment: Vec<SegmentConfig>,
+}
+
+/// `[[motion.segment]]`: a velocity held for a duration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentConfig {
+    /// velocity (µm/µs = m/s); only the prescribed components are used
+    pub velocity: [f64; 3],
+    /// duration (µs)
+    pub duration: f64,
+}
+
 /// `[integrator]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -397,11 +433,42 @@ pub struct OutputConfig {
     /// trajectory
     #[serde(default)]
     pub dump: DumpConfig,
+    /// per-step trace of one particle's frictional contact (e.g. `slide.csv`)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trace: Option<TraceConfig>,
+}
+
+/// `[output.trace]`: the frictional contact of one particle, one row per `every` steps, columns
+/// `time, disp_x, disp_y, fn, mu_fn, ft_x, ft_y, ft_z, ft, sliding`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TraceConfig {
+    /// file name in the output folder
+    #[serde(default = "default_trace_file")]
+    pub file: String,
+    /// id of the traced particle
+    pub id: u64,
+    /// steps between rows
+    #[serde(default = "default_one")]
+    pub every: u64,
+}
+
+fn default_trace_file() -> String {
+    "slide.csv".into()
+}
+
+fn default_one() -> u64 {
+    1
 }
 
 impl Default for OutputConfig {
     fn default() -> Self {
-        OutputConfig { thermo_every: default_thermo_every(), checkpoint_every: default_checkpoint_every(), dump: DumpConfig::default() }
+        OutputConfig {
+            thermo_every: default_thermo_every(),
+            checkpoint_every: default_checkpoint_every(),
+            dump: DumpConfig::default(),
+            trace: None,
+        }
     }
 }
 
@@ -863,6 +930,40 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
                 }
             }
             law(&mut p, &base, fp.mu, fp.h_f, fp.k_t, fp.gamma_t);
+        }
+    }
+    for (n, m) in c.motion.iter().enumerate() {
+        if m.ids.is_empty() {
+            p.push(format!("motion[{n}].ids"), "[]", "give at least one particle id");
+        }
+        for (k, comp) in m.prescribe.iter().enumerate() {
+            if !["x", "y", "z"].contains(&comp.as_str()) {
+                p.push(format!("motion[{n}].prescribe[{k}]"), format!("\"{comp}\""), "must be \"x\", \"y\" or \"z\"");
+            }
+        }
+        for (k, seg) in m.segment.iter().enumerate() {
+            p.positive(&format!("motion[{n}].segment[{k}].duration"), seg.duration);
+            for (a, v) in seg.velocity.iter().enumerate() {
+                if !v.is_finite() {
+                    p.push(format!("motion[{n}].segment[{k}].velocity[{a}]"), v, "must be finite");
+                }
+            }
+        }
+        for (a, v) in m.add_force.iter().enumerate() {
+            if !v.is_finite() {
+                p.push(format!("motion[{n}].add_force[{a}]"), v, "must be finite");
+            }
+        }
+    }
+    if let Some(t) = &c.output.trace {
+        if c.friction.is_none() {
+            p.push("output.trace", "(given)", "traces a frictional contact: needs [friction]");
+        }
+        if t.every == 0 {
+            p.push("output.trace.every", 0, "must be ≥ 1");
+        }
+        if t.file.is_empty() || t.file.contains('/') {
+            p.push("output.trace.file", format!("\"{}\"", t.file), "a plain file name in the output folder");
         }
     }
     let dt = c.integrator.timestep;

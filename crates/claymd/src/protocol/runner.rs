@@ -11,7 +11,7 @@ use crate::dlvo::DomainPair;
 use crate::error::{Error, Result};
 use crate::integrate::{final_integrate, initial_integrate, Langevin, Rotation};
 use crate::interaction::clay::{Clay, ClayParams, ClaySite};
-use crate::interaction::friction::{carry_history, Friction, FrictionLaw, FrictionStep, History};
+use crate::interaction::friction::{carry_history, Friction, FrictionLaw, FrictionStep, History, TraceRecord};
 use crate::interaction::gay_berne::{GayBerne, GbPairCoeff, GbSite, GbType};
 use crate::interaction::{compute_forces, ForceWork, PairSums};
 use crate::io::checkpoint::{self, Checkpoint};
@@ -231,6 +231,74 @@ pub struct Simulation {
     pub strain_rate: DVec3,
     omega: Vec<DVec3>,
     setup_done: bool,
+    /// prescribed motions
+    pub motions: Vec<Motion>,
+    /// traced particle (index) and its contact in the last force evaluation
+    trace: Option<(usize, std::sync::Mutex<Option<TraceRecord>>)>,
+}
+
+/// A resolved `[[motion]]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Motion {
+    /// particle indices
+    pub idx: Vec<usize>,
+    /// prescribed components
+    pub prescribe: [bool; 3],
+    /// orientation held fixed
+    pub fix_orientation: bool,
+    /// force added to the free components
+    pub add_force: DVec3,
+    /// (velocity, end time) of each segment
+    pub segments: Vec<(DVec3, f64)>,
+}
+
+impl Motion {
+    /// Prescribed velocity at time t (zero after the last segment).
+    pub fn velocity_at(&self, t: f64) -> DVec3 {
+        self.segments.iter().find(|(_, end)| t < *end).map_or(DVec3::ZERO, |(v, _)| *v)
+    }
+}
+
+fn motions_from_config(config: &Config, sys: &System) -> Result<Vec<Motion>> {
+    let index: std::collections::HashMap<u64, usize> = sys.particles.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+    config
+        .motion
+        .iter()
+        .enumerate()
+        .map(|(n, m)| {
+            let idx = m
+                .ids
+                .iter()
+                .map(|id| {
+                    index.get(id).copied().ok_or_else(|| Error::ConfigInvalid {
+                        path: "motion".into(),
+                        problems: vec![crate::error::ConfigProblem {
+                            path: format!("motion[{n}].ids"),
+                            value: id.to_string(),
+                            allowed: "no particle has this id".into(),
+                        }],
+                    })
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let mut end = 0.0;
+            let segments = m
+                .segment
+                .iter()
+                .map(|s| {
+                    end += s.duration;
+                    (DVec3::from_array(s.velocity), end)
+                })
+                .collect();
+            let has = |c: &str| m.prescribe.iter().any(|p| p == c);
+            Ok(Motion {
+                idx,
+                prescribe: [has("x"), has("y"), has("z")],
+                fix_orientation: m.fix_orientation,
+                add_force: DVec3::from_array(m.add_force),
+                segments,
+            })
+        })
+        .collect()
 }
 
 /// The friction model of a configuration (`[friction]`), checked against the clay gap cut-off.
@@ -302,6 +370,21 @@ impl Simulation {
     pub fn new(config: &Config, system: System) -> Result<Self> {
         let model = Model::from_config(&config.interaction, &system.species)?;
         let friction = friction_from_config(config, &system.species)?;
+        let motions = motions_from_config(config, &system)?;
+        let trace = match &config.output.trace {
+            Some(t) => Some((
+                system.particles.id.iter().position(|&id| id == t.id).ok_or_else(|| Error::ConfigInvalid {
+                    path: "output.trace".into(),
+                    problems: vec![crate::error::ConfigProblem {
+                        path: "output.trace.id".into(),
+                        value: t.id.to_string(),
+                        allowed: "no particle has this id".into(),
+                    }],
+                })?,
+                std::sync::Mutex::new(None),
+            )),
+            None => None,
+        };
         let nl = NeighborList::new(model.cutoff(), config.neighbor.skin);
         let t = &config.thermostat;
         let thermostat = (t.kind == ThermostatKind::Langevin).then_some(Langevin {
@@ -327,6 +410,8 @@ impl Simulation {
             strain_rate: DVec3::ZERO,
             omega: Vec::new(),
             setup_done: false,
+            motions,
+            trace,
         })
     }
 
@@ -338,6 +423,7 @@ impl Simulation {
             self.history = vec![History::default(); self.nl.pairs()];
         }
         self.forces();
+        self.motion_velocities();
         self.check_state()
     }
 
@@ -349,7 +435,11 @@ impl Simulation {
                 let sys = &self.system;
                 self.omega.resize(sys.len(), DVec3::ZERO);
                 self.omega.par_iter_mut().enumerate().for_each(|(k, w)| *w = sys.omega(k));
-                let fs = FrictionStep { friction: fr, omega: &self.omega, strain_rate: self.strain_rate, dt: self.dt, increment };
+                if let Some((_, rec)) = &self.trace {
+                    *rec.lock().expect("trace lock") = None;
+                }
+                let trace = self.trace.as_ref().map(|(k, rec)| (*k, rec));
+                let fs = FrictionStep { friction: fr, omega: &self.omega, strain_rate: self.strain_rate, dt: self.dt, increment, trace };
                 self.last = self.model.compute(&mut self.system, &self.nl, Some((&fs, &mut self.history)));
                 self.w_friction += self.last.friction.dissipated;
             }
@@ -358,6 +448,58 @@ impl Simulation {
         if let Some(th) = &self.thermostat {
             self.w_damping -= th.apply(&mut self.system, self.dt) * self.dt;
         }
+        self.motion_forces();
+    }
+
+    /// Prescribed motion, force part: discard the forces of prescribed components (fix
+    /// setforce), add the constant force to the free ones (fix addforce), zero the torque of
+    /// fixed orientations.
+    fn motion_forces(&mut self) {
+        let p = &mut self.system.particles;
+        for m in &self.motions {
+            for &k in &m.idx {
+                for a in 0..3 {
+                    if m.prescribe[a] {
+                        p.f[k][a] = 0.0;
+                    } else {
+                        p.f[k][a] += m.add_force[a];
+                    }
+                }
+                if m.fix_orientation {
+                    p.torque[k] = DVec3::ZERO;
+                }
+            }
+        }
+    }
+
+    /// Prescribed motion, velocity part: set the prescribed components for the coming drift
+    /// (the segment containing t + Δt/2) and hold fixed orientations at rest.
+    fn motion_velocities(&mut self) {
+        let t = self.system.time + 0.5 * self.dt;
+        let p = &mut self.system.particles;
+        for m in &self.motions {
+            let v = m.velocity_at(t);
+            for &k in &m.idx {
+                for a in 0..3 {
+                    if m.prescribe[a] {
+                        p.v[k][a] = v[a];
+                    }
+                }
+                if m.fix_orientation {
+                    p.angmom[k] = DVec3::ZERO;
+                }
+            }
+        }
+    }
+
+    /// The traced contact of the last force evaluation.
+    pub fn trace_record(&self) -> Option<TraceRecord> {
+        self.trace.as_ref().and_then(|(_, r)| *r.lock().expect("trace lock"))
+    }
+
+    /// Index of the traced particle.
+    pub fn trace_index(&self) -> Option<usize> {
+        self.trace.as_ref().map(|(k, _)| *k)
     }
 
     /// Rebuild the neighbour list, carrying the friction history over.
@@ -406,6 +548,7 @@ impl Simulation {
         }
         self.forces();
         final_integrate(&mut self.system, self.dt);
+        self.motion_velocities();
         self.check_state()
     }
 
@@ -500,8 +643,52 @@ pub struct Driver {
     out_dir: PathBuf,
     thermo: ThermoWriter,
     dump: DumpWriter,
+    trace: Option<TraceWriter>,
     /// last step of the run
     pub total_steps: u64,
+}
+
+/// Appending writer of `[output.trace]` rows.
+struct TraceWriter {
+    path: PathBuf,
+    file: std::fs::File,
+    every: u64,
+    x0: DVec3,
+}
+
+impl TraceWriter {
+    fn open(dir: &Path, c: &crate::io::config::TraceConfig, x0: DVec3) -> Result<Self> {
+        use std::io::Write;
+        let path = dir.join(&c.file);
+        let mut file = std::fs::OpenOptions::new().create(true).append(true).open(&path).map_err(|e| Error::io(&path, e))?;
+        if file.metadata().map_err(|e| Error::io(&path, e))?.len() == 0 {
+            writeln!(file, "time,disp_x,disp_y,fn,mu_fn,ft_x,ft_y,ft_z,ft,sliding").map_err(|e| Error::io(&path, e))?;
+        }
+        Ok(TraceWriter { path, file, every: c.every, x0 })
+    }
+
+    fn write(&mut self, sim: &Simulation) -> Result<()> {
+        use std::io::Write;
+        let Some(k) = sim.trace_index() else { return Ok(()) };
+        let p = &sim.system.particles;
+        let xu = p.x[k] + DVec3::new(p.image[k][0] as f64, p.image[k][1] as f64, p.image[k][2] as f64) * sim.system.domain.len;
+        let d = xu - self.x0;
+        let r = sim.trace_record().unwrap_or_default();
+        let mut l = String::new();
+        for (n, v) in [sim.system.time, d.x, d.y, r.f_n, r.mu_f_n, r.f_t.x, r.f_t.y, r.f_t.z, r.f_t.length()].iter().enumerate() {
+            if n > 0 {
+                l.push(',');
+            }
+            crate::io::fmt_f64(*v, &mut l);
+        }
+        l.push_str(if r.sliding { ",1\n" } else { ",0\n" });
+        self.file.write_all(l.as_bytes()).map_err(|e| Error::io(&self.path, e))
+    }
+}
+
+fn unwrapped(sys: &System, k: usize) -> DVec3 {
+    let p = &sys.particles;
+    p.x[k] + DVec3::new(p.image[k][0] as f64, p.image[k][1] as f64, p.image[k][2] as f64) * sys.domain.len
 }
 
 fn prepare_out_dir(dir: &Path, force: bool) -> Result<()> {
@@ -530,9 +717,14 @@ impl Driver {
         write_atomic(&out_dir.join(files::RUN_TOML), resolved.as_bytes())?;
         let prov = toml::to_string(provenance).expect("provenance serialises");
         write_atomic(&out_dir.join(files::PROVENANCE), prov.as_bytes())?;
+        let trace = match (&lc.config.output.trace, sim.trace_index()) {
+            (Some(t), Some(k)) => Some(TraceWriter::open(out_dir, t, unwrapped(&sim.system, k))?),
+            _ => None,
+        };
         let mut d = Driver {
             thermo: ThermoWriter::open(&out_dir.join(files::THERMO))?,
             dump: DumpWriter::open(&out_dir.join(files::DUMP), &lc.config.output.dump.columns)?,
+            trace,
             sim,
             total_steps: lc.config.run.steps,
             config: lc.config.clone(),
@@ -541,6 +733,9 @@ impl Driver {
         };
         d.thermo.write(&d.sim.thermo(), d.sim.nl.builds)?;
         d.dump.write_frame(&d.sim.system)?;
+        if let Some(t) = &mut d.trace {
+            t.write(&d.sim)?;
+        }
         d.checkpoint()?;
         Ok(d)
     }
@@ -557,15 +752,24 @@ impl Driver {
         sim.w_friction = ck.w_friction;
         sim.restore_contacts(&ck.contacts);
         // cut the appended outputs back to the checkpoint so that no row appears twice
-        for (f, len) in [(files::THERMO, ck.thermo_bytes), (files::DUMP, ck.dump_bytes)] {
+        let mut cut = vec![(files::THERMO.to_string(), ck.thermo_bytes), (files::DUMP.to_string(), ck.dump_bytes)];
+        if let Some(t) = &lc.config.output.trace {
+            cut.push((t.file.clone(), ck.trace_bytes));
+        }
+        for (f, len) in cut {
             let p = out_dir.join(f);
             let file = std::fs::OpenOptions::new().write(true).open(&p).map_err(|e| Error::io(&p, e))?;
             file.set_len(len).map_err(|e| Error::io(&p, e))?;
         }
         let total_steps = steps.unwrap_or(lc.config.run.steps);
+        let trace = match &lc.config.output.trace {
+            Some(t) => Some(TraceWriter::open(out_dir, t, ck.trace_x0)?),
+            None => None,
+        };
         Ok(Driver {
             thermo: ThermoWriter::open(&out_dir.join(files::THERMO))?,
             dump: DumpWriter::open(&out_dir.join(files::DUMP), &lc.config.output.dump.columns)?,
+            trace,
             sim,
             total_steps,
             config: lc.config,
@@ -591,6 +795,11 @@ impl Driver {
             w_damping: self.sim.w_damping,
             w_friction: self.sim.w_friction,
             contacts: self.sim.contacts(),
+            trace_bytes: match &self.trace {
+                Some(t) => std::fs::metadata(&t.path).map_err(|e| Error::io(&t.path, e))?.len(),
+                None => 0,
+            },
+            trace_x0: self.trace.as_ref().map_or(DVec3::ZERO, |t| t.x0),
         };
         checkpoint::write(&self.out_dir.join(files::CHECKPOINT), &ck)
     }
@@ -613,6 +822,11 @@ impl Driver {
             }
             if out.dump.every > 0 && s % out.dump.every == 0 {
                 self.dump.write_frame(&self.sim.system)?;
+            }
+            if let Some(t) = &mut self.trace {
+                if s % t.every == 0 {
+                    t.write(&self.sim)?;
+                }
             }
             if out.checkpoint_every > 0 && s % out.checkpoint_every == 0 && s != self.total_steps {
                 self.checkpoint()?;
