@@ -222,3 +222,59 @@ fn sliding_example_shows_the_spring_slider_loop() {
     check_slope(2500, s2, 0);
     assert!(rows[s2][5] > 0.0 && rows[2500][5] < 0.0, "the force reverses");
 }
+
+#[test]
+fn resumed_frictional_run_is_bitwise_identical() {
+    use claymd::protocol::runner::{Driver, StopReason};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let dir = std::env::temp_dir().join(format!("claymd-fric-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let sys = claymd::bench::clay_columns(3, 20, 99);
+    std::fs::write(dir.join("columns.data"), claymd::io::lammps_data::write(&sys, "columns")).unwrap();
+    let o: Vec<String> = [
+        "friction.mu=0.5",
+        "friction.h_f=0.2",
+        "run.steps=1500",
+        "output.checkpoint_every=200",
+        "output.dump.every=100",
+        "output.thermo_every=10",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let lc = claymd::io::config::LoadedConfig::from_str(&claymd::bench::clay_config(1e6), "<t>", &dir, "t", &o).unwrap();
+    let prov = claymd::io::provenance::Provenance {
+        claymd_version: "t".into(),
+        git_commit: None,
+        command_line: vec![],
+        seeds: vec![],
+        threads: 1,
+        start_time: String::new(),
+        host: None,
+    };
+    let never = AtomicBool::new(false);
+    let mut a = Driver::start(&lc, &dir.join("a"), false, &prov).unwrap();
+    a.run(&never, &mut |_, _| {}).unwrap();
+    let stop = AtomicBool::new(false);
+    let mut b = Driver::start(&lc, &dir.join("b"), false, &prov).unwrap();
+    let s = b
+        .run(&stop, &mut |step, _| {
+            if step >= 700 {
+                stop.store(true, Ordering::Relaxed)
+            }
+        })
+        .unwrap();
+    assert_eq!(s.reason, StopReason::Interrupted);
+    drop(b);
+    let mut b = Driver::resume(&dir.join("b"), None).unwrap();
+    assert!(b.sim.history.iter().any(|h| h.active), "contacts restored from the checkpoint");
+    b.run(&never, &mut |_, _| {}).unwrap();
+    assert!(a.sim.system == b.sim.system, "state differs after resume");
+    assert_eq!(a.sim.history, b.sim.history, "friction history differs after resume");
+    assert_eq!(a.sim.w_friction.to_bits(), b.sim.w_friction.to_bits());
+    for f in ["thermo.csv", "dump.lammpstrj"] {
+        assert!(std::fs::read(dir.join("a").join(f)).unwrap() == std::fs::read(dir.join("b").join(f)).unwrap(), "{f} differs");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -53,7 +53,7 @@ pub struct SliderStep {
 /// `f_crit`: μ|F_n|; `damp`: m_eff γ_t; `increment`: false in the setup force call (step 0),
 /// where the history is neither moved nor incremented (as LAMMPS and the reference code).
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub fn slider(
     xi: &mut DVec3,
     n: DVec3,
@@ -66,7 +66,6 @@ pub fn slider(
     increment: bool,
 ) -> SliderStep {
     let e_before = 0.5 * k_t * xi.length_squared();
-    let mut s_before_projection = xi.length();
     if increment {
         match update {
             TangentUpdate::RotateRescale => {
@@ -78,22 +77,23 @@ pub fn slider(
                     *xi *= if prjmag > 0.0 { shrmag / prjmag } else { 0.0 };
                 }
                 *xi += dt * v_t;
-                s_before_projection = xi.length();
             }
             TangentUpdate::Project => {
                 *xi += dt * v_t;
-                s_before_projection = xi.length();
                 *xi -= xi.dot(n) * n;
             }
         }
     }
+    // |ξ| ≠ 0 before the projection of `project` ⟺ ξ ≠ 0 after it unless ξ ∥ n exactly; the
+    // reference code tests the stored magnitude, which only matters for a spring along n
+    let spring_nonzero = *xi != DVec3::ZERO;
     let mut f = -k_t * *xi - damp * v_t;
-    let mag = f.length();
+    let mag2 = f.length_squared();
     let mut sliding = false;
-    if mag > f_crit {
+    if mag2 > f_crit * f_crit {
         sliding = true;
-        if s_before_projection != 0.0 {
-            let scale = f_crit / mag;
+        if spring_nonzero {
+            let scale = f_crit / mag2.sqrt();
             *xi = -(scale * f + damp * v_t) / k_t;
             f *= scale;
         } else {
@@ -197,6 +197,8 @@ pub struct Friction {
     pub affine_slip: bool,
     /// contact point convention
     pub contact_point: ContactPoint,
+    /// reduced masses m_i m_j/(m_i + m_j) per type pair (pg)
+    pub m_eff: Vec<f64>,
 }
 
 impl Friction {
@@ -258,8 +260,8 @@ pub struct TraceRecord {
 pub struct FrictionStep<'a> {
     /// the model
     pub friction: &'a Friction,
-    /// angular velocities of all particles (lab frame)
-    pub omega: &'a [DVec3],
+    /// velocity and angular velocity (lab frame) of every particle, side by side
+    pub kinematics: &'a [(DVec3, DVec3)],
     /// box strain rate (ε̇_x, ε̇_y, ε̇_z) (1/µs), for `affine_slip`
     pub strain_rate: DVec3,
     /// time step (µs)

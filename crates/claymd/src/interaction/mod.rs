@@ -126,7 +126,7 @@ struct Ctx<'a, I: PairInteraction> {
 }
 
 /// Apply the spring–slider of one pair to its terms (SPEC §4.1, §4.3).
-#[inline]
+#[inline(always)]
 fn apply_friction(
     fs: &friction::FrictionStep<'_>,
     sys: &System,
@@ -150,7 +150,7 @@ fn apply_friction(
         *hist = friction::History { xi: DVec3::ZERO, active: true };
     }
     let n = c.normal;
-    let (vi, vj, wi, wj) = (p.v[i], p.v[j], fs.omega[i], fs.omega[j]);
+    let ((vi, wi), (vj, wj)) = (fs.kinematics[i], fs.kinematics[j]);
     // relative velocity of i with respect to j, and the torque arms
     let (mut v_rel, arm_i, arm_j) = match fs.friction.contact_point {
         friction::ContactPoint::Midpoint => {
@@ -165,8 +165,7 @@ fn apply_friction(
         v_rel -= fs.strain_rate * r;
     }
     let v_t = v_rel - v_rel.dot(n) * n;
-    let (mi, mj) = (sys.mass(i), sys.mass(j));
-    let m_eff = mi * mj / (mi + mj);
+    let m_eff = fs.friction.m_eff[p.kind[i] as usize * fs.friction.ntypes + p.kind[j] as usize];
     let f_crit = law.mu * t.force_i.dot(n).abs();
     let cons_force = t.force_i;
     let s = friction::slider(&mut hist.xi, n, v_t, f_crit, law.k_t, m_eff * law.gamma_t, fs.dt, fs.friction.update, fs.increment);
@@ -198,6 +197,7 @@ fn first_pass<I: PairInteraction>(
     slots: &mut [Slot],
     own: &mut [(DVec3, DVec3)],
     hist: &mut [friction::History],
+    rows: &mut [u32],
 ) -> PairSums {
     if hi - lo > GRAIN {
         let mid = lo + (hi - lo) / 2;
@@ -205,7 +205,8 @@ fn first_pass<I: PairInteraction>(
         let (sa, sb) = slots.split_at_mut(split);
         let (oa, ob) = own.split_at_mut(mid - lo);
         let (ha, hb) = if hist.is_empty() { (&mut [][..], &mut [][..]) } else { hist.split_at_mut(split) };
-        let (a, b) = rayon::join(|| first_pass(c, lo, mid, sa, oa, ha), || first_pass(c, mid, hi, sb, ob, hb));
+        let (ra, rb) = if rows.is_empty() { (&mut [][..], &mut [][..]) } else { rows.split_at_mut(mid - lo) };
+        let (a, b) = rayon::join(|| first_pass(c, lo, mid, sa, oa, ha, ra), || first_pass(c, mid, hi, sb, ob, hb, rb));
         return a + b;
     }
     let p = &c.sys.particles;
@@ -215,27 +216,29 @@ fn first_pass<I: PairInteraction>(
         let (xi, ki, si) = (p.x[i], p.kind[i], &c.sites[i]);
         let mut fi = DVec3::ZERO;
         let mut ti = DVec3::ZERO;
+        let row_had_contacts = !rows.is_empty() && rows[i - lo] > 0;
+        let mut row_contacts = 0u32;
         for k in c.nl.start[i] as usize..c.nl.start[i + 1] as usize {
             let j = c.nl.partner[k] as usize;
             let r = c.sys.domain.minimum_image(p.x[j] - xi);
             let slot = &mut slots[k - base];
             let pair = c.inter.pair(ki, p.kind[j], si, &c.sites[j], r);
-            if let Some(fs) = c.friction {
+            // a pair that does not interact can only hold a spring if its row has contacts:
+            // rows without any skip the history entirely (no memory traffic per listed pair)
+            if let (Some(fs), None, true) = (c.friction, &pair, row_had_contacts) {
                 let h = &mut hist[k - base];
-                match pair {
-                    Some(_) => {}
-                    None if h.active => {
-                        let law = fs.friction.law(ki, p.kind[j]);
-                        sums.friction.dissipated += 0.5 * law.k_t * h.xi.length_squared();
-                        *h = friction::History::default();
-                    }
-                    None => {}
+                if h.active {
+                    let law = fs.friction.law(ki, p.kind[j]);
+                    sums.friction.dissipated += 0.5 * law.k_t * h.xi.length_squared();
+                    *h = friction::History::default();
                 }
             }
             match pair {
                 Some(mut t) => {
                     if let Some(fs) = c.friction {
-                        apply_friction(fs, c.sys, i, j, r, &mut t, &mut hist[k - base], &mut sums.friction);
+                        let h = &mut hist[k - base];
+                        apply_friction(fs, c.sys, i, j, r, &mut t, h, &mut sums.friction);
+                        row_contacts += u32::from(h.active);
                     }
                     fi += t.force_i;
                     ti += t.torque_i;
@@ -256,6 +259,9 @@ fn first_pass<I: PairInteraction>(
             }
         }
         own[i - lo] = (fi, ti);
+        if !rows.is_empty() {
+            rows[i - lo] = row_contacts;
+        }
     }
     sums
 }
@@ -267,7 +273,7 @@ pub fn compute_forces<I: PairInteraction>(
     sys: &mut System,
     nl: &NeighborList,
     work: &mut ForceWork<I::Site>,
-    friction: Option<(&friction::FrictionStep<'_>, &mut [friction::History])>,
+    friction: Option<(&friction::FrictionStep<'_>, &mut [friction::History], &mut [u32])>,
 ) -> PairSums {
     let n = sys.len();
     {
@@ -278,18 +284,19 @@ pub fn compute_forces<I: PairInteraction>(
     work.slots.resize(nl.pairs(), Slot::default());
     work.own.resize(n, (DVec3::ZERO, DVec3::ZERO));
     let sums = {
-        let (fs, hist) = match friction {
-            Some((fs, h)) => {
+        let (fs, hist, rows) = match friction {
+            Some((fs, h, rows)) => {
                 assert_eq!(h.len(), nl.pairs(), "friction history aligned with the neighbour list");
-                (Some(fs), h)
+                assert_eq!(rows.len(), n, "one contact count per particle");
+                (Some(fs), h, rows)
             }
-            None => (None, &mut [][..]),
+            None => (None, &mut [][..], &mut [][..]),
         };
         let c = Ctx { inter, sys: &*sys, nl, sites: &work.sites, friction: fs };
         if n == 0 {
             PairSums::default()
         } else {
-            first_pass(&c, 0, n, &mut work.slots, &mut work.own, hist)
+            first_pass(&c, 0, n, &mut work.slots, &mut work.own, hist, rows)
         }
     };
     let slots = &work.slots;

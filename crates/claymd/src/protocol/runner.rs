@@ -165,7 +165,12 @@ impl Model {
     }
 
     /// Pair forces and torques into the system, with friction when given.
-    pub fn compute(&mut self, sys: &mut System, nl: &NeighborList, friction: Option<(&FrictionStep<'_>, &mut [History])>) -> PairSums {
+    pub fn compute(
+        &mut self,
+        sys: &mut System,
+        nl: &NeighborList,
+        friction: Option<(&FrictionStep<'_>, &mut [History], &mut [u32])>,
+    ) -> PairSums {
         match self {
             Model::GayBerne { pot, work } => compute_forces(pot, sys, nl, work, friction),
             Model::Clay { pot, work } => compute_forces(&**pot, sys, nl, work, friction),
@@ -229,7 +234,9 @@ pub struct Simulation {
     pub w_box: f64,
     /// box strain rate (1/µs), used by `affine_slip`
     pub strain_rate: DVec3,
-    omega: Vec<DVec3>,
+    kinematics: Vec<(DVec3, DVec3)>,
+    /// active contacts per row of the neighbour list (derived from `history`)
+    row_contacts: Vec<u32>,
     setup_done: bool,
     /// prescribed motions
     pub motions: Vec<Motion>,
@@ -344,7 +351,18 @@ pub fn friction_from_config(config: &Config, species: &[Species]) -> Result<Opti
             }
         }
     }
-    Ok(Some(Friction { laws, ntypes: nt, update: f.tangent_update, affine_slip: f.affine_slip, contact_point: f.contact_point }))
+    let m_eff = (0..nt * nt).map(|k| {
+        let (mi, mj) = (species[k / nt].mass, species[k % nt].mass);
+        mi * mj / (mi + mj)
+    });
+    Ok(Some(Friction {
+        laws,
+        ntypes: nt,
+        update: f.tangent_update,
+        affine_slip: f.affine_slip,
+        contact_point: f.contact_point,
+        m_eff: m_eff.collect(),
+    }))
 }
 
 /// Build the initial system of a configuration (data file or lattice, then velocities).
@@ -408,7 +426,8 @@ impl Simulation {
             w_friction: 0.0,
             w_box: 0.0,
             strain_rate: DVec3::ZERO,
-            omega: Vec::new(),
+            kinematics: Vec::new(),
+            row_contacts: Vec::new(),
             setup_done: false,
             motions,
             trace,
@@ -421,6 +440,7 @@ impl Simulation {
         prepare::check_overlaps(&self.system, &self.nl)?;
         if self.friction.is_some() {
             self.history = vec![History::default(); self.nl.pairs()];
+            self.count_row_contacts();
         }
         self.forces();
         self.motion_velocities();
@@ -433,14 +453,21 @@ impl Simulation {
         match &self.friction {
             Some(fr) => {
                 let sys = &self.system;
-                self.omega.resize(sys.len(), DVec3::ZERO);
-                self.omega.par_iter_mut().enumerate().for_each(|(k, w)| *w = sys.omega(k));
+                self.kinematics.resize(sys.len(), (DVec3::ZERO, DVec3::ZERO));
+                self.kinematics.par_iter_mut().enumerate().with_min_len(2048).for_each(|(k, w)| *w = (sys.particles.v[k], sys.omega(k)));
                 if let Some((_, rec)) = &self.trace {
                     *rec.lock().expect("trace lock") = None;
                 }
                 let trace = self.trace.as_ref().map(|(k, rec)| (*k, rec));
-                let fs = FrictionStep { friction: fr, omega: &self.omega, strain_rate: self.strain_rate, dt: self.dt, increment, trace };
-                self.last = self.model.compute(&mut self.system, &self.nl, Some((&fs, &mut self.history)));
+                let fs = FrictionStep {
+                    friction: fr,
+                    kinematics: &self.kinematics,
+                    strain_rate: self.strain_rate,
+                    dt: self.dt,
+                    increment,
+                    trace,
+                };
+                self.last = self.model.compute(&mut self.system, &self.nl, Some((&fs, &mut self.history, &mut self.row_contacts)));
                 self.w_friction += self.last.friction.dissipated;
             }
             None => self.last = self.model.compute(&mut self.system, &self.nl, None),
@@ -508,6 +535,7 @@ impl Simulation {
             let (start, partner) = (std::mem::take(&mut self.nl.start), std::mem::take(&mut self.nl.partner));
             self.nl.build(&mut self.system)?;
             self.history = carry_history(&start, &partner, &self.history, &self.nl.start, &self.nl.partner);
+            self.count_row_contacts();
             Ok(())
         } else {
             self.nl.build(&mut self.system)
@@ -535,7 +563,18 @@ impl Simulation {
         let partner: Vec<u32> = contacts.iter().map(|c| c.1).collect();
         let old: Vec<History> = contacts.iter().map(|c| History { xi: c.2, active: true }).collect();
         self.history = carry_history(&start, &partner, &old, &self.nl.start, &self.nl.partner);
+        self.count_row_contacts();
         self.setup_done = true;
+    }
+
+    fn count_row_contacts(&mut self) {
+        let n = self.system.len();
+        self.row_contacts.clear();
+        self.row_contacts.resize(n, 0);
+        for i in 0..n {
+            self.row_contacts[i] =
+                self.history[self.nl.start[i] as usize..self.nl.start[i + 1] as usize].iter().filter(|h| h.active).count() as u32;
+        }
     }
 
     /// Advance one step.

@@ -54,10 +54,19 @@ impl System {
         self.particles.q[k].to_mat().col(s.minor_axis())
     }
 
-    /// Angular velocity ω = R I⁻¹ Rᵀ L of particle k (lab frame).
+    /// Angular velocity ω = R I⁻¹ Rᵀ L of particle k (lab frame). For bodies of revolution
+    /// about body z (I_x = I_y, as platelets) this is ω = L/I_x + (1/I_z − 1/I_x)(n·L) n,
+    /// which needs only the symmetry axis n.
+    #[inline]
     pub fn omega(&self, k: usize) -> DVec3 {
         let s = &self.species[self.particles.kind[k] as usize];
-        omega_from(self.particles.q[k], self.particles.angmom[k], s.inertia)
+        let (q, l, i) = (self.particles.q[k], self.particles.angmom[k], s.inertia);
+        if i.x == i.y && i.x > 0.0 && i.z > 0.0 {
+            let n = DVec3::new(2.0 * (q.x * q.z + q.w * q.y), 2.0 * (q.y * q.z - q.w * q.x), q.w * q.w - q.x * q.x - q.y * q.y + q.z * q.z);
+            l / i.x + (1.0 / i.z - 1.0 / i.x) * n.dot(l) * n
+        } else {
+            omega_from(q, l, i)
+        }
     }
 
     /// Wrap all positions into the box.
@@ -76,4 +85,25 @@ pub fn omega_from(q: Quat, l: DVec3, inertia: DVec3) -> DVec3 {
     let lb = r.transpose() * l;
     let div = |a: f64, i: f64| if i == 0.0 { 0.0 } else { a / i };
     r * DVec3::new(div(lb.x, inertia.x), div(lb.y, inertia.y), div(lb.z, inertia.z))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_omega_of_bodies_of_revolution_equals_the_general_formula() {
+        let mut p = Particles::default();
+        p.push(1, 0, DVec3::ZERO, Quat::new(0.3, -0.5, 0.7, 0.1).normalize());
+        p.angmom[0] = DVec3::new(0.3, -1.2, 0.7);
+        let sys = System {
+            particles: p,
+            species: vec![Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)],
+            domain: Domain::new(DVec3::ZERO, DVec3::ONE),
+            step: 0,
+            time: 0.0,
+        };
+        let general = omega_from(sys.particles.q[0], sys.particles.angmom[0], sys.species[0].inertia);
+        assert!((sys.omega(0) - general).length() <= 1e-14 * general.length());
+    }
 }
