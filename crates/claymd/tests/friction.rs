@@ -278,3 +278,32 @@ fn resumed_frictional_run_is_bitwise_identical() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn reference_contact_point_and_affine_slip_switches_act() {
+    let a = 0.02f64;
+    let data = sliding_pair([(a / 2.0).cos(), (a / 2.0).sin(), 0.0, 0.0], [0.3, -0.2, 0.0], [0.001, 0.002, 0.003], 10.23);
+    // the reference code's kinematics: Newton's third law still holds, the torques differ
+    let mut mid = pair_config(&data, &[]);
+    let mut refc =
+        pair_config(&data, &["friction.contact_point=reference", "friction.tangent_update=project", "friction.affine_slip=false"]);
+    for _ in 0..200 {
+        mid.step().unwrap();
+        refc.step().unwrap();
+    }
+    let p = &refc.system.particles;
+    assert!((p.f[0] + p.f[1]).length() <= 1e-12 * p.f[0].length());
+    assert!(refc.thermo().contacts > 0);
+    assert!((mid.system.particles.torque[1] - p.torque[1]).length() > 0.0, "contact point changes the torques");
+    // affine slip: with a box strain rate the spring also loads from the affine motion
+    let mut on = pair_config(&data, &[]);
+    let mut off = pair_config(&data, &["friction.affine_slip=false"]);
+    on.strain_rate = claymd::math::DVec3::new(0.0, 0.0, -50.0);
+    off.strain_rate = on.strain_rate;
+    for _ in 0..50 {
+        on.step().unwrap();
+        off.step().unwrap();
+    }
+    let (xa, xb) = (on.history.iter().find(|h| h.active).unwrap().xi, off.history.iter().find(|h| h.active).unwrap().xi);
+    assert!((xa - xb).length() > 1e-3 * xb.length(), "affine_slip adds −ε̇ r to the sliding velocity");
+}
