@@ -307,3 +307,27 @@ fn reference_contact_point_and_affine_slip_switches_act() {
     let (xa, xb) = (on.history.iter().find(|h| h.active).unwrap().xi, off.history.iter().find(|h| h.active).unwrap().xi);
     assert!((xa - xb).length() > 1e-3 * xb.length(), "affine_slip adds −ε̇ r to the sliding velocity");
 }
+
+#[test]
+fn history_survives_neighbour_list_rebuilds() {
+    // the same run with a rebuild forced every 20 steps keeps every contact's spring
+    let o = ["friction.mu=0.5", "friction.h_f=0.2"];
+    let mut a = columns(&o, 1e6);
+    let mut b = columns(&o, 1e6);
+    for n in 1..=600 {
+        a.step().unwrap();
+        b.step().unwrap();
+        if n % 20 == 0 {
+            b.rebuild_now().unwrap();
+        }
+    }
+    let (ca, cb) = (a.contacts(), b.contacts());
+    assert!(b.nl.builds > a.nl.builds + 20, "rebuilds happened");
+    assert!(!ca.is_empty());
+    assert_eq!(ca.len(), cb.len(), "the same contacts");
+    for (x, y) in ca.iter().zip(&cb) {
+        assert_eq!((x.0, x.1), (y.0, y.1));
+        // positions are re-wrapped at rebuilds, which may change the last bits
+        assert!((x.2 - y.2).length() <= 1e-12 * x.2.length().max(1e-12), "spring of pair ({}, {}) changed", x.0, x.1);
+    }
+}

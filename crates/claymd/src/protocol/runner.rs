@@ -542,6 +542,11 @@ impl Simulation {
         }
     }
 
+    /// Rebuild the neighbour list now (carrying the friction history), whatever the skin says.
+    pub fn rebuild_now(&mut self) -> Result<()> {
+        self.rebuild()
+    }
+
     /// Active contacts as (i, j, ξ), in list order (for checkpoints).
     pub fn contacts(&self) -> Vec<(u32, u32, DVec3)> {
         self.history.iter().enumerate().filter(|(_, h)| h.active).map(|(k, h)| (self.nl.first[k], self.nl.partner[k], h.xi)).collect()
