@@ -109,15 +109,7 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 fn provenance() -> Provenance {
-    Provenance {
-        claymd_version: "test".into(),
-        git_commit: None,
-        command_line: vec![],
-        seeds: vec![],
-        threads: 1,
-        start_time: utc_now(),
-        host: None,
-    }
+    Provenance::default()
 }
 
 #[test]

@@ -166,15 +166,7 @@ fn slide_rows() -> Vec<Vec<f64>> {
     let lc = LoadedConfig::from_file(&path, &[]).unwrap();
     let dir = std::env::temp_dir().join(format!("claymd-slide-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let prov = claymd::io::provenance::Provenance {
-        claymd_version: "test".into(),
-        git_commit: None,
-        command_line: vec![],
-        seeds: vec![],
-        threads: 1,
-        start_time: String::new(),
-        host: None,
-    };
+    let prov = claymd::io::provenance::Provenance::default();
     let mut d = Driver::start(&lc, &dir, false, &prov).unwrap();
     d.run(&std::sync::atomic::AtomicBool::new(false), &mut |_, _| {}).unwrap();
     let text = std::fs::read_to_string(dir.join("slide.csv")).unwrap();
@@ -244,15 +236,7 @@ fn resumed_frictional_run_is_bitwise_identical() {
     .map(|s| s.to_string())
     .collect();
     let lc = claymd::io::config::LoadedConfig::from_str(&claymd::bench::clay_config(1e6), "<t>", &dir, "t", &o).unwrap();
-    let prov = claymd::io::provenance::Provenance {
-        claymd_version: "t".into(),
-        git_commit: None,
-        command_line: vec![],
-        seeds: vec![],
-        threads: 1,
-        start_time: String::new(),
-        host: None,
-    };
+    let prov = claymd::io::provenance::Provenance::default();
     let never = AtomicBool::new(false);
     let mut a = Driver::start(&lc, &dir.join("a"), false, &prov).unwrap();
     a.run(&never, &mut |_, _| {}).unwrap();

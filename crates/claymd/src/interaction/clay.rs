@@ -15,7 +15,7 @@
 //! reproduces the reference code, whose weight terms are F_w = −ηχV/r² and
 //! τ_k,w = (ηχ/r³) V × (G_k κ) with V = Σ_k (∂u/∂w_k) w'(c_k)(n_k − c_k r̂) (non-conservative).
 
-use super::geometry::exact_gap;
+use super::geometry::{exact_gap, BpGeometry};
 use super::{PairInteraction, PairTerms};
 use crate::dlvo::calibrate::RadialParams;
 use crate::dlvo::surfaces::{Domain, DomainPair};
@@ -163,14 +163,7 @@ impl Clay {
     /// The gap is computed first (G⁻¹ only), so pairs beyond the gap cut-off cost little.
     #[inline(always)]
     pub fn evaluate(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3, gap_cut: f64) -> Option<(PairTerms, ClayPairInfo)> {
-        let rsq = r.length_squared();
-        let rlen = rsq.sqrt();
-        let rinv = 1.0 / rlen;
-        let rhat = r * rinv;
-        let g12 = si.g.add(&sj.g);
-        let (ginv, det_g) = g12.inverse_det();
-        let kappa = ginv.mul_vec(r);
-        let sigma12 = 1.0 / (0.5 * kappa.dot(rhat) * rinv).sqrt();
+        let BpGeometry { rsq, r: rlen, rinv, rhat, ginv, det_g, kappa, sigma12 } = BpGeometry::new(&si.g, &sj.g, r);
         let hs = sigma12 * sigma12 * sigma12 * 0.5 / rsq;
         // the gap and its derivatives ∂h/∂r, ∂h/∂θ_i, ∂h/∂θ_j
         // G_iκ and G_jκ: the Berne–Pechukas contact arms (x_c − x_i = G_iκ, x_c − x_j = −G_jκ)

@@ -11,6 +11,7 @@
 //! F = −∇U; they agree with LAMMPS to round-off. Energies are not shifted at the cut-off
 //! (LAMMPS default `pair_modify shift no`).
 
+use super::geometry::BpGeometry;
 use super::{PairInteraction, PairTerms};
 use crate::error::{Error, Result};
 use crate::math::{DVec3, Quat, Sym3};
@@ -105,18 +106,9 @@ impl GayBerne {
     #[inline(always)]
     pub fn evaluate(&self, ki: u32, kj: u32, si: &GbSite, sj: &GbSite, r: DVec3) -> PairTerms {
         let c = self.coeff[ki as usize * self.ntypes + kj as usize];
-        let rsq = r.length_squared();
-        let rlen = rsq.sqrt();
-        let rinv = 1.0 / rlen;
-        let rhat = r * rinv;
-
         // distance of closest approach
-        let g12 = si.g.add(&sj.g);
-        let (ginv, det_g) = g12.inverse_det();
-        let kappa = ginv.mul_vec(r);
-        let s = 0.5 * kappa.dot(rhat) * rinv;
-        let sigma12 = 1.0 / s.sqrt();
-        let h = rlen - sigma12;
+        let BpGeometry { rsq, r: _, rinv, rhat, ginv, det_g, kappa, sigma12 } = BpGeometry::new(&si.g, &sj.g, r);
+        let h = rsq.sqrt() - sigma12;
 
         // radial part
         let varrho = c.sigma / (h + self.gamma * c.sigma);
@@ -201,8 +193,5 @@ impl PairInteraction for GayBerne {
 
 /// Berne–Pechukas gap h = r − σ₁₂ between two ellipsoids (SPEC §2.1), µm.
 pub fn bp_gap(gi: &Sym3, gj: &Sym3, r: DVec3) -> f64 {
-    let (ginv, _) = gi.add(gj).inverse_det();
-    let rl = r.length();
-    let s = 0.5 * ginv.mul_vec(r).dot(r) / (rl * rl);
-    rl - 1.0 / s.sqrt()
+    BpGeometry::new(gi, gj, r).gap()
 }

@@ -1,4 +1,5 @@
-//! Contact geometry of two ellipsoids: the exact signed surface gap (SPEC §2.9).
+//! Contact geometry of two ellipsoids: the Berne–Pechukas closest approach (SPEC §2.1) and
+//! the exact signed surface gap (SPEC §2.9).
 //!
 //! For convex bodies with support functions h_k(n) = √(nᵀ G_k n), G_k = R_k S_k² R_kᵀ, the
 //! signed gap is d = max over unit n of f(n) = n·r − h_i(n) − h_j(n) (positive: separation,
@@ -7,6 +8,49 @@
 //! ∂d/∂r = n, ∂d/∂θ_k = n × (G_k n)/h_k (k = i, j; lab-frame rotations).
 
 use crate::math::{DVec3, Sym3};
+
+/// Berne–Pechukas geometry of a pair, shared by the Gay-Berne and clay potentials:
+/// r = x_j − x_i, G = G_i + G_j, κ = G⁻¹ r, σ₁₂ = [½ r̂ᵀ G⁻¹ r̂]^(−1/2), h = r − σ₁₂.
+#[derive(Clone, Copy, Debug)]
+pub struct BpGeometry {
+    /// |r|² (µm²)
+    pub rsq: f64,
+    /// |r| (µm)
+    pub r: f64,
+    /// 1/|r|
+    pub rinv: f64,
+    /// r̂
+    pub rhat: DVec3,
+    /// G⁻¹
+    pub ginv: Sym3,
+    /// det G
+    pub det_g: f64,
+    /// κ = G⁻¹ r
+    pub kappa: DVec3,
+    /// σ₁₂ (µm)
+    pub sigma12: f64,
+}
+
+impl BpGeometry {
+    /// The geometry of separation `r` between bodies with shape matrices `gi`, `gj`.
+    #[inline(always)]
+    pub fn new(gi: &Sym3, gj: &Sym3, r: DVec3) -> Self {
+        let rsq = r.length_squared();
+        let rl = rsq.sqrt();
+        let rinv = 1.0 / rl;
+        let rhat = r * rinv;
+        let (ginv, det_g) = gi.add(gj).inverse_det();
+        let kappa = ginv.mul_vec(r);
+        let sigma12 = 1.0 / (0.5 * kappa.dot(rhat) * rinv).sqrt();
+        BpGeometry { rsq, r: rl, rinv, rhat, ginv, det_g, kappa, sigma12 }
+    }
+
+    /// Berne–Pechukas gap h = r − σ₁₂ (µm).
+    #[inline(always)]
+    pub fn gap(&self) -> f64 {
+        self.r - self.sigma12
+    }
+}
 
 /// The exact gap and its maximising direction.
 #[derive(Clone, Copy, Debug, PartialEq)]

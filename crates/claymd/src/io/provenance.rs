@@ -3,7 +3,7 @@
 use serde::Serialize;
 
 /// Who ran what, when, and how.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct Provenance {
     /// claymd version
     pub claymd_version: String,
