@@ -2,7 +2,7 @@
 //! conservation, thread-count independence and bitwise-exact checkpoint/resume.
 
 use claymd::io::config::LoadedConfig;
-use claymd::io::provenance::{utc_now, Provenance};
+use claymd::io::provenance::Provenance;
 use claymd::protocol::runner::{initial_system, Driver, Simulation};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
