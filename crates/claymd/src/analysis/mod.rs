@@ -58,6 +58,8 @@ pub struct Thermo {
     pub w_damping: f64,
     /// work done on the system by the box (1e-15 J)
     pub w_box: f64,
+    /// inertial number of the last box step (0 with a fixed box)
+    pub inertial_number: f64,
 }
 
 /// Kinetic energies and the kinetic stress tensor Σ m v v.
@@ -144,6 +146,7 @@ pub fn measure(sys: &System, sums: &PairSums) -> Thermo {
         w_friction: 0.0,
         w_damping: 0.0,
         w_box: 0.0,
+        inertial_number: 0.0,
     }
 }
 

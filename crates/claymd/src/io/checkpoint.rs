@@ -12,7 +12,7 @@ use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"CLAYMDCK";
 /// Checkpoint format version; bumped whenever [`Checkpoint`] changes.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 
 /// Everything a resumed run needs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -35,6 +35,8 @@ pub struct Checkpoint {
     pub w_damping: f64,
     /// energy dissipated by friction so far (1e-15 J)
     pub w_friction: f64,
+    /// work done on the system by the box so far (1e-15 J)
+    pub w_box: f64,
     /// friction contacts (i, j, ξ) in neighbour-list order
     pub contacts: Vec<(u32, u32, crate::math::DVec3)>,
     /// byte length of the trace file at this step (0 without a trace)

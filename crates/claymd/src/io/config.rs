@@ -33,6 +33,9 @@ pub struct Config {
     /// neighbour list
     #[serde(default)]
     pub neighbor: NeighborConfig,
+    /// box control (stress servo)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub control: Option<ControlConfig>,
     /// run length and threads
     #[serde(default)]
     pub run: RunConfig,
@@ -391,6 +394,35 @@ impl Default for ThermostatConfig {
             seed: default_seed(),
         }
     }
+}
+
+/// `[control]`: a stress servo on the box (see `control`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlConfig {
+    /// `isotropic` (p' = tr σ/3, all axes) or `oedometer` (σ_zz, L_z only)
+    pub mode: crate::control::ControlMode,
+    /// target stress (kPa)
+    pub target_kpa: f64,
+    /// inertial-number limit of the strain rate
+    #[serde(default = "default_inertial_number")]
+    pub inertial_number: f64,
+    /// largest strain per step
+    #[serde(default = "default_max_strain")]
+    pub max_strain_per_step: f64,
+    /// floor of the reference stress in the rate law (kPa)
+    #[serde(default = "default_stress_floor")]
+    pub stress_floor_kpa: f64,
+}
+
+fn default_inertial_number() -> f64 {
+    1e-3
+}
+fn default_max_strain() -> f64 {
+    1e-5
+}
+fn default_stress_floor() -> f64 {
+    0.1
 }
 
 /// `[neighbor]`.
@@ -931,6 +963,18 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
             }
             law(&mut p, &base, fp.mu, fp.h_f, fp.k_t, fp.gamma_t);
         }
+    }
+    if let Some(k) = &c.control {
+        if !(k.target_kpa.is_finite() && k.target_kpa > 0.0 && k.target_kpa <= 1e7) {
+            p.push("control.target_kpa", k.target_kpa, "must be in (0, 1e7] kPa");
+        }
+        if !(k.inertial_number.is_finite() && k.inertial_number > 0.0 && k.inertial_number <= 1.0) {
+            p.push("control.inertial_number", k.inertial_number, "must be in (0, 1]");
+        }
+        if !(k.max_strain_per_step.is_finite() && k.max_strain_per_step > 0.0 && k.max_strain_per_step <= 0.01) {
+            p.push("control.max_strain_per_step", k.max_strain_per_step, "must be in (0, 0.01]");
+        }
+        p.positive("control.stress_floor_kpa", k.stress_floor_kpa);
     }
     for (n, m) in c.motion.iter().enumerate() {
         if m.ids.is_empty() {

@@ -50,6 +50,7 @@ pub const COLUMNS: &[&str] = &[
     "w_damping",
     "w_box",
     "econserved",
+    "inertial_number",
     "pairs",
     "neigh_builds",
 ];
@@ -127,6 +128,7 @@ impl ThermoWriter {
             t.w_box,
             // kinetic + potential + spring + dissipated (friction, damping) − box work
             t.pe + t.ke_trans + t.ke_rot + t.e_spring + t.w_friction + t.w_damping - t.w_box,
+            t.inertial_number,
         ];
         let vals = ledger;
         for v in vals {

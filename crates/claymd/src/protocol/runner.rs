@@ -240,6 +240,10 @@ pub struct Simulation {
     setup_done: bool,
     /// prescribed motions
     pub motions: Vec<Motion>,
+    /// box control, when on
+    pub servo: Option<crate::control::StressServo>,
+    /// inertial number of the last box step
+    pub inertial_number: f64,
     /// traced particle (index) and its contact in the last force evaluation
     trace: Option<(usize, std::sync::Mutex<Option<TraceRecord>>)>,
 }
@@ -389,6 +393,20 @@ impl Simulation {
         let model = Model::from_config(&config.interaction, &system.species)?;
         let friction = friction_from_config(config, &system.species)?;
         let motions = motions_from_config(config, &system)?;
+        let servo = config.control.as_ref().map(|k| {
+            // the inertial number uses the largest diameter and the smallest mass
+            let d = system.species.iter().map(|s| 2.0 * s.radii.max_element()).fold(0.0, f64::max);
+            let m = system.species.iter().map(|s| s.mass).fold(f64::INFINITY, f64::min);
+            crate::control::StressServo {
+                mode: k.mode,
+                target: k.target_kpa,
+                inertial_number: k.inertial_number,
+                max_strain_per_step: k.max_strain_per_step,
+                stress_floor: k.stress_floor_kpa,
+                diameter: d,
+                mass: m,
+            }
+        });
         let trace = match &config.output.trace {
             Some(t) => Some((
                 system.particles.id.iter().position(|&id| id == t.id).ok_or_else(|| Error::ConfigInvalid {
@@ -431,6 +449,8 @@ impl Simulation {
             setup_done: false,
             motions,
             trace,
+            servo,
+            inertial_number: 0.0,
         })
     }
 
@@ -587,6 +607,7 @@ impl Simulation {
         self.system.step += 1;
         self.system.time = self.system.step as f64 * self.dt;
         initial_integrate(&mut self.system, self.dt, self.rotation);
+        self.box_step()?;
         if self.nl.needs_rebuild(&self.system) {
             self.rebuild()?;
         }
@@ -596,12 +617,35 @@ impl Simulation {
         self.check_state()
     }
 
+    /// Strain the box as the servo asks (stress of the last force evaluation), remapping
+    /// positions affinely, and book the box work −Σ_a W_aa ε̇_a Δt (configurational virial).
+    fn box_step(&mut self) -> Result<()> {
+        let Some(servo) = &self.servo else { return Ok(()) };
+        let vol = self.system.domain.volume();
+        let (_, _, kin) = analysis::kinetic(&self.system);
+        let w = self.last.virial;
+        let diag = DVec3::new((kin[0] + w[0]) / vol, (kin[4] + w[4]) / vol, (kin[8] + w[8]) / vol);
+        let s = servo.step(diag, self.dt);
+        self.strain_rate = s.strain_rate;
+        self.inertial_number = s.inertial_number;
+        if s.strain_rate == DVec3::ZERO {
+            return Ok(());
+        }
+        self.w_box -= (w[0] * s.strain_rate.x + w[4] * s.strain_rate.y + w[8] * s.strain_rate.z) * self.dt;
+        let new_len = self.system.domain.len * (DVec3::ONE + s.strain_rate * self.dt);
+        let mut x = std::mem::take(&mut self.system.particles.x);
+        self.system.domain.deform(new_len, &mut x);
+        self.system.particles.x = x;
+        self.nl.check_box(&self.system.domain)
+    }
+
     /// Observables of the current step, with the energy ledger.
     pub fn thermo(&self) -> Thermo {
         let mut t = analysis::measure(&self.system, &self.last);
         t.w_friction = self.w_friction;
         t.w_damping = self.w_damping;
         t.w_box = self.w_box;
+        t.inertial_number = self.inertial_number;
         t
     }
 
@@ -794,6 +838,7 @@ impl Driver {
         sim.nl.builds = ck.neighbor_builds;
         sim.w_damping = ck.w_damping;
         sim.w_friction = ck.w_friction;
+        sim.w_box = ck.w_box;
         sim.restore_contacts(&ck.contacts);
         // cut the appended outputs back to the checkpoint so that no row appears twice
         let mut cut = vec![(files::THERMO.to_string(), ck.thermo_bytes), (files::DUMP.to_string(), ck.dump_bytes)];
@@ -838,6 +883,7 @@ impl Driver {
             dump_bytes: len(files::DUMP)?,
             w_damping: self.sim.w_damping,
             w_friction: self.sim.w_friction,
+            w_box: self.sim.w_box,
             contacts: self.sim.contacts(),
             trace_bytes: match &self.trace {
                 Some(t) => std::fs::metadata(&t.path).map_err(|e| Error::io(&t.path, e))?.len(),

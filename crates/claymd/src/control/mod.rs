@@ -1,0 +1,114 @@
+//! Box control: a stress servo acting on the box lengths with affine remapping (SPEC §7.2–7.3).
+//!
+//! Each step the controlled axes are strained at the rate
+//! ε̇ = ε̇_max · clamp((σ − σ_t)/σ_ref, −1, 1), σ_ref = max(σ_t, σ_floor),
+//! with ε̇_max from the inertial-number limit I = ε̇ √(m/(σ_ref d)) ≤ I_max (SPEC §6.3:
+//! ε̇_max = I_max √(σ_ref d/m), d the particle diameter) and an absolute cap per step.
+//! `isotropic` strains all three axes by the same ε̇ on the mean stress p' = tr σ/3;
+//! `oedometer` (one-dimensional loading) strains only z on σ'_v = σ_zz, with L_x and L_y
+//! held exactly (zero lateral strain). Positions are remapped affinely about the box centre;
+//! velocities stay peculiar, so damping and friction see no affine streaming.
+//! The box work is −Σ_a σ_aa^conf V ε̇_a Δt with the configurational stress (the remap does
+//! no work on the kinetic energy), so that the energy ledger closes.
+
+use crate::math::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// What the servo controls.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControlMode {
+    /// fixed box (default)
+    #[default]
+    None,
+    /// all three lengths, on p' = tr σ/3
+    Isotropic,
+    /// L_z only, on σ'_v = σ_zz; L_x, L_y fixed
+    Oedometer,
+}
+
+/// Servo settings (internal units: kPa, µm, pg, µs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StressServo {
+    /// mode
+    pub mode: ControlMode,
+    /// target stress (kPa)
+    pub target: f64,
+    /// inertial-number limit I_max
+    pub inertial_number: f64,
+    /// largest strain per step
+    pub max_strain_per_step: f64,
+    /// floor of the reference stress (kPa)
+    pub stress_floor: f64,
+    /// particle diameter d used in the inertial number (µm)
+    pub diameter: f64,
+    /// particle mass m used in the inertial number (pg)
+    pub mass: f64,
+}
+
+/// The servo's decision for one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ServoStep {
+    /// strain rate per axis (1/µs)
+    pub strain_rate: DVec3,
+    /// inertial number of this step
+    pub inertial_number: f64,
+}
+
+impl StressServo {
+    /// The controlled stress (p' or σ_zz) from the symmetric stress diagonal.
+    pub fn measured(&self, diag: DVec3) -> f64 {
+        match self.mode {
+            ControlMode::None => 0.0,
+            ControlMode::Isotropic => (diag.x + diag.y + diag.z) / 3.0,
+            ControlMode::Oedometer => diag.z,
+        }
+    }
+
+    /// Strain rates for the current stress diagonal (compression positive, kPa).
+    pub fn step(&self, diag: DVec3, dt: f64) -> ServoStep {
+        if self.mode == ControlMode::None {
+            return ServoStep::default();
+        }
+        let sigma = self.measured(diag);
+        let sref = self.target.max(self.stress_floor).max(1e-300);
+        let rate_max = (self.inertial_number * (sref * self.diameter / self.mass).sqrt()).min(self.max_strain_per_step / dt);
+        let rate = rate_max * ((sigma - self.target) / sref).clamp(-1.0, 1.0);
+        let strain_rate = match self.mode {
+            ControlMode::Isotropic => DVec3::splat(rate),
+            _ => DVec3::new(0.0, 0.0, rate),
+        };
+        ServoStep { strain_rate, inertial_number: rate.abs() * (self.mass / (sigma.abs().max(sref) * self.diameter)).sqrt() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn servo_compresses_below_target_expands_above_and_respects_caps() {
+        let s = StressServo {
+            mode: ControlMode::Oedometer,
+            target: 100.0,
+            inertial_number: 1e-3,
+            max_strain_per_step: 1e-5,
+            stress_floor: 0.1,
+            diameter: 2.0,
+            mass: 1.09,
+        };
+        let lo = s.step(DVec3::new(10.0, 10.0, 10.0), 1e-5);
+        let hi = s.step(DVec3::new(500.0, 500.0, 500.0), 1e-5);
+        assert!(lo.strain_rate.z < 0.0 && hi.strain_rate.z > 0.0);
+        assert_eq!((lo.strain_rate.x, lo.strain_rate.y), (0.0, 0.0), "no lateral strain in one-dimensional loading");
+        // saturated at the inertial-number limit (σ_ref = target)
+        let cap = 1e-3 * (100.0f64 * 2.0 / 1.09).sqrt();
+        assert!((hi.strain_rate.z - cap).abs() < 1e-15);
+        assert!(hi.inertial_number <= 1e-3 * (1.0 + 1e-12));
+        // at the target nothing moves
+        assert_eq!(s.step(DVec3::new(0.0, 0.0, 100.0), 1e-5).strain_rate, DVec3::ZERO);
+        // the absolute per-step cap wins for large inertial numbers
+        let t = StressServo { inertial_number: 10.0, ..s };
+        assert!((t.step(DVec3::splat(1e4), 1e-5).strain_rate.z * 1e-5 - 1e-5).abs() < 1e-18);
+    }
+}
