@@ -13,6 +13,7 @@ use std::sync::Arc;
 mod bench;
 mod dlvo_cmd;
 mod plot;
+mod render;
 
 /// Particle-scale molecular dynamics of clay platelets (rigid ellipsoids, Gay-Berne-type
 /// potentials, LAMMPS `units micro`: µm, pg, µs, energy 1e-15 J, pressure kPa).
@@ -73,6 +74,8 @@ enum Command {
     Dlvo(dlvo_cmd::DlvoArgs),
     /// Fit the clay potential's radial functions to DLVO and write a parameter file
     Calibrate(dlvo_cmd::CalibrateArgs),
+    /// Draw the microfabric: an x–z slab, platelets coloured by orientation
+    Render(render::RenderArgs),
 }
 
 fn set_threads(n: usize) {
@@ -223,6 +226,7 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
         Command::Bench(args) => bench::run(args),
         Command::Dlvo(args) => dlvo_cmd::dlvo(args),
         Command::Calibrate(args) => dlvo_cmd::calibrate_cmd(args),
+        Command::Render(args) => render::run(args),
     }
 }
 

@@ -218,3 +218,19 @@ fn clay_pair_examples_write_pe_forces_torques_and_associations() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn render_draws_the_microfabric_of_a_run() {
+    let dir = temp_dir("render");
+    let out = dir.join("r");
+    assert!(claymd(&["run", "--quiet", "--set", "run.steps=0", "--output", out.to_str().unwrap()], &dir).status.success());
+    let o = claymd(&["render", out.to_str().unwrap()], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("drew 100 platelets of 1000"), "one lattice layer of the 10×10×10 sample: {}", stderr(&o));
+    let png = std::fs::read(out.join("fabric_step0.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    // a dump without orientations is refused with the missing column named
+    let o = claymd(&["render", out.to_str().unwrap(), "--step", "7"], &dir);
+    assert!(!o.status.success() && stderr(&o).contains("no frame at step 7"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -93,3 +93,91 @@ impl DumpWriter {
         self.file.flush().map_err(io)
     }
 }
+
+/// One frame of a LAMMPS `dump custom` text file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    /// time step
+    pub step: u64,
+    /// lower box corner
+    pub lo: crate::math::DVec3,
+    /// upper box corner
+    pub hi: crate::math::DVec3,
+    /// column names
+    pub columns: Vec<String>,
+    /// one row of values per particle, in column order
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Frame {
+    /// Index of a column, or an error naming what is missing.
+    pub fn column(&self, name: &str) -> Result<usize> {
+        self.columns
+            .iter()
+            .position(|c| c == name)
+            .ok_or_else(|| Error::Unsupported(format!("the dump has no column `{name}` (it has: {})", self.columns.join(" "))))
+    }
+}
+
+/// Read the frame at `step` (the last one when `None`) of a dump written by claymd or LAMMPS.
+pub fn read_frame(path: &Path, step: Option<u64>) -> Result<Frame> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let bad = |line: usize, m: &str| Error::DataFile { path: path.to_path_buf(), line, message: m.to_string() };
+    let lines: Vec<&str> = text.lines().collect();
+    let mut k = 0;
+    let mut found: Option<Frame> = None;
+    while k < lines.len() {
+        if lines[k] != "ITEM: TIMESTEP" {
+            return Err(bad(k + 1, "expected `ITEM: TIMESTEP`"));
+        }
+        let s: u64 = lines.get(k + 1).and_then(|l| l.trim().parse().ok()).ok_or_else(|| bad(k + 2, "bad time step"))?;
+        let n: usize = lines.get(k + 3).and_then(|l| l.trim().parse().ok()).ok_or_else(|| bad(k + 4, "bad atom count"))?;
+        let mut lo = crate::math::DVec3::ZERO;
+        let mut hi = crate::math::DVec3::ZERO;
+        for a in 0..3 {
+            let w: Vec<f64> =
+                lines.get(k + 5 + a).map(|l| l.split_whitespace().filter_map(|v| v.parse().ok()).collect()).unwrap_or_default();
+            if w.len() < 2 {
+                return Err(bad(k + 6 + a, "bad box bounds"));
+            }
+            lo[a] = w[0];
+            hi[a] = w[1];
+        }
+        let head = lines.get(k + 8).ok_or_else(|| bad(k + 9, "missing ITEM: ATOMS"))?;
+        let columns: Vec<String> = head
+            .strip_prefix("ITEM: ATOMS")
+            .ok_or_else(|| bad(k + 9, "expected `ITEM: ATOMS`"))?
+            .split_whitespace()
+            .map(str::to_string)
+            .collect();
+        let body = k + 9;
+        if body + n > lines.len() {
+            return Err(bad(lines.len(), "the last frame is truncated"));
+        }
+        if step.is_none() || step == Some(s) {
+            let mut rows = Vec::with_capacity(n);
+            for (j, l) in lines[body..body + n].iter().enumerate() {
+                let r: Vec<f64> = l
+                    .split_whitespace()
+                    .map(|v| v.parse::<f64>())
+                    .collect::<std::result::Result<_, _>>()
+                    .map_err(|_| bad(body + j + 1, "not a number"))?;
+                if r.len() != columns.len() {
+                    return Err(bad(body + j + 1, "wrong number of values"));
+                }
+                rows.push(r);
+            }
+            found = Some(Frame { step: s, lo, hi, columns, rows });
+            if step.is_some() {
+                break;
+            }
+        }
+        k = body + n;
+    }
+    found.ok_or_else(|| {
+        Error::Unsupported(match step {
+            Some(s) => format!("{}: no frame at step {s}", path.display()),
+            None => format!("{}: no frames", path.display()),
+        })
+    })
+}
