@@ -12,6 +12,7 @@ use std::sync::Arc;
 
 mod bench;
 mod dlvo_cmd;
+mod init;
 mod plot;
 mod render;
 
@@ -76,6 +77,8 @@ enum Command {
     Calibrate(dlvo_cmd::CalibrateArgs),
     /// Draw the microfabric: an x–z slab, platelets coloured by orientation
     Render(render::RenderArgs),
+    /// Write the built-in default (or a named example) as a config file to edit
+    Init(init::InitArgs),
 }
 
 fn set_threads(n: usize) {
@@ -227,6 +230,7 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
         Command::Dlvo(args) => dlvo_cmd::dlvo(args),
         Command::Calibrate(args) => dlvo_cmd::calibrate_cmd(args),
         Command::Render(args) => render::run(args),
+        Command::Init(args) => init::run(args),
     }
 }
 

@@ -234,3 +234,24 @@ fn render_draws_the_microfabric_of_a_run() {
     assert!(!o.status.success() && stderr(&o).contains("no frame at step 7"), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn init_writes_a_config_that_runs_like_the_builtin_default() {
+    let dir = temp_dir("init");
+    let o = claymd(&["init"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("claymd.toml").is_file());
+    assert!(!claymd(&["init"], &dir).status.success(), "refuses to overwrite");
+    let a = claymd(&["run", "claymd.toml", "--quiet", "--set", "run.steps=300", "--output", "a"], &dir);
+    let b = claymd(&["run", "--quiet", "--set", "run.steps=300", "--output", "b"], &dir);
+    assert!(a.status.success() && b.status.success());
+    assert_eq!(std::fs::read(dir.join("a/thermo.csv")).unwrap(), std::fs::read(dir.join("b/thermo.csv")).unwrap());
+    // an example with its data file
+    let o = claymd(&["init", "friction-slide", "-o", "ex/slide.toml"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("ex/slide.data").is_file());
+    assert!(claymd(&["validate", "ex/slide.toml"], &dir).status.success());
+    let o = claymd(&["init", "nope"], &dir);
+    assert!(!o.status.success() && stderr(&o).contains("choose one of: default, quickstart"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
