@@ -64,3 +64,119 @@ fn isotropic_servo_strains_all_axes_equally() {
     assert!((s.x - s.y).abs() < 1e-12 && (s.x - s.z).abs() < 1e-12, "equal strains {s:?}");
     assert!(sim.thermo().inertial_number <= 0.05 * (1.0 + 1e-9));
 }
+
+fn staged_config(extra: &[&str]) -> (std::path::PathBuf, claymd::io::config::LoadedConfig) {
+    static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("claymd-stages-{}-{call}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let sys = claymd::bench::clay_columns(3, 20, 99);
+    std::fs::write(dir.join("columns.data"), claymd::io::lammps_data::write(&sys, "columns")).unwrap();
+    let cfg = format!(
+        "{}\n[control]\nmode = \"none\"\ntarget_kpa = 1.0\ninertial_number = 0.05\n[thermostat]\nkind = \"langevin\"\nrandom = false\ndamp_trans = 0.01\ndamp_rot = 0.01\n{}",
+        claymd::bench::clay_config(300.0).replace("[system.velocity]\ntemperature = 300\nseed = 7\n", ""),
+        r#"
+[[stage]]
+kind = "prepare"
+[[stage]]
+kind = "isotropic"
+p_kpa = 0.047
+window = 200
+max_steps = 3000
+[[stage]]
+kind = "oedometer"
+targets_kpa = [0.14, 0.3]
+window = 200
+max_steps = 1500
+friction = { mu = 0.5, h_f = 0.2 }
+[output]
+thermo_every = 100
+checkpoint_every = 500
+[output.dump]
+every = 1000
+"#
+    );
+    let o: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+    let lc = claymd::io::config::LoadedConfig::from_str(&cfg, "<stages>", &dir, "stages", &o).unwrap();
+    (dir, lc)
+}
+
+#[test]
+fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
+    use claymd::protocol::runner::{Driver, StopReason};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let (dir, lc) = staged_config(&[]);
+    let prov = claymd::io::provenance::Provenance::default();
+    let never = AtomicBool::new(false);
+    let mut a = Driver::start(&lc, &dir.join("a"), false, &prov).unwrap();
+    a.run(&never, &mut |_, _| {}).unwrap();
+    let curves = std::fs::read_to_string(dir.join("a/curves.csv")).unwrap();
+    let mut lines = curves.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for c in [
+        "stage",
+        "target_kpa",
+        "sigma_v_kpa",
+        "sigma_h_kpa",
+        "p_kpa",
+        "q_kpa",
+        "k0",
+        "e",
+        "phi_xx",
+        "phi_yy",
+        "phi_zz",
+        "coordination",
+        "ff",
+        "ef",
+        "ee",
+        "sliding_fraction",
+        "w_friction",
+        "inertial_number",
+        "steps",
+        "converged",
+    ] {
+        assert!(header.contains(&c), "curves.csv lacks {c}");
+    }
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3, "one row per target: {curves}");
+    let col = |r: &Vec<&str>, n: &str| r[header.iter().position(|h| *h == n).unwrap()].parse::<f64>().unwrap();
+    assert_eq!(rows.iter().map(|r| col(r, "target_kpa")).collect::<Vec<_>>(), vec![0.047, 0.14, 0.3]);
+    for (r, budget) in rows.iter().zip([3000.0, 1500.0, 1500.0]) {
+        let steps = col(r, "steps");
+        let conv = col(r, "converged");
+        assert!(steps <= budget && (conv == 0.0 || conv == 1.0));
+        if conv == 1.0 {
+            // converged: the stress at the end of the window is near the target (the criterion is
+            // on the window average)
+            assert!(steps >= 200.0);
+        } else {
+            assert_eq!(steps, budget, "not converged only at the budget");
+        }
+        let k0 = col(r, "k0");
+        assert!((k0 - col(r, "sigma_h_kpa") / col(r, "sigma_v_kpa")).abs() <= 1e-12 * k0.abs());
+    }
+    assert!(col(&rows[2], "w_friction") > 0.0, "the oedometer stage switched friction on");
+    // targets near the sample's stress converge; 0.3 kPa needs more strain than 1500 steps give
+    assert_eq!(rows.iter().map(|r| col(r, "converged")).collect::<Vec<_>>(), vec![1.0, 1.0, 0.0]);
+    // the same schedule interrupted inside the second stage and resumed ends identically
+    let stop = AtomicBool::new(false);
+    let mut b = Driver::start(&lc, &dir.join("b"), false, &prov).unwrap();
+    let steps_a = a.sim.system.step;
+    let s = b
+        .run(&stop, &mut |step, _| {
+            if step >= steps_a - 700 {
+                stop.store(true, Ordering::Relaxed)
+            }
+        })
+        .unwrap();
+    assert_eq!(s.reason, StopReason::Interrupted);
+    drop(b);
+    let mut b = Driver::resume(&dir.join("b"), None).unwrap();
+    b.run(&never, &mut |_, _| {}).unwrap();
+    assert!(a.sim.system == b.sim.system, "state differs after resume");
+    for f in ["curves.csv", "thermo.csv", "dump.lammpstrj"] {
+        assert!(std::fs::read(dir.join("a").join(f)).unwrap() == std::fs::read(dir.join("b").join(f)).unwrap(), "{f} differs after resume");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

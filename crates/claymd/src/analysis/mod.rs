@@ -62,34 +62,36 @@ pub struct Thermo {
     pub inertial_number: f64,
 }
 
-/// Kinetic energies and the kinetic stress tensor Σ m v v.
+/// Kinetic energies and the kinetic stress tensor Σ m v v. Summed in fixed chunks whose
+/// totals are added in order, so the result is bitwise independent of the thread schedule.
 pub fn kinetic(sys: &System) -> (f64, f64, [f64; 9]) {
+    const CHUNK: usize = 1024;
     let p = &sys.particles;
-    (0..sys.len())
-        .into_par_iter()
-        .with_min_len(512)
-        .map(|k| {
+    let n = sys.len();
+    let chunk = |c: usize| {
+        let mut acc = (0.0, 0.0, [0.0; 9]);
+        for k in c * CHUNK..((c + 1) * CHUNK).min(n) {
             let s = &sys.species[p.kind[k] as usize];
             let v = p.v[k];
-            let w = sys.omega(k);
-            let mut t = [0.0; 9];
             for a in 0..3 {
                 for b in 0..3 {
-                    t[3 * a + b] = s.mass * v[a] * v[b];
+                    acc.2[3 * a + b] += s.mass * v[a] * v[b];
                 }
             }
-            (0.5 * s.mass * v.length_squared(), 0.5 * p.angmom[k].dot(w), t)
-        })
-        .reduce(
-            || (0.0, 0.0, [0.0; 9]),
-            |a, b| {
-                let mut t = a.2;
-                for k in 0..9 {
-                    t[k] += b.2[k];
-                }
-                (a.0 + b.0, a.1 + b.1, t)
-            },
-        )
+            acc.0 += 0.5 * s.mass * v.length_squared();
+            acc.1 += 0.5 * p.angmom[k].dot(sys.omega(k));
+        }
+        acc
+    };
+    let parts: Vec<(f64, f64, [f64; 9])> = (0..n.div_ceil(CHUNK)).into_par_iter().map(chunk).collect();
+    parts.into_iter().fold((0.0, 0.0, [0.0; 9]), |mut a, b| {
+        a.0 += b.0;
+        a.1 += b.1;
+        for k in 0..9 {
+            a.2[k] += b.2[k];
+        }
+        a
+    })
 }
 
 /// Fabric tensor Φ = (1/N) Σ n ⊗ n over the minor axes.

@@ -1,7 +1,8 @@
 //! Box control: a stress servo acting on the box lengths with affine remapping (SPEC §7.2–7.3).
 //!
 //! Each step the controlled axes are strained at the rate
-//! ε̇ = ε̇_max · clamp((σ − σ_t)/σ_ref, −1, 1), σ_ref = max(σ_t, σ_floor),
+//! ε̇ = ε̇_max · clamp((σ − σ_t)/(b σ_ref), −1, 1), σ_ref = max(σ_t, σ_floor), b the
+//! proportional band (the relative error at which the rate saturates),
 //! with ε̇_max from the inertial-number limit I = ε̇ √(m/(σ_ref d)) ≤ I_max (SPEC §6.3:
 //! ε̇_max = I_max √(σ_ref d/m), d the particle diameter) and an absolute cap per step.
 //! `isotropic` strains all three axes by the same ε̇ on the mean stress p' = tr σ/3;
@@ -44,6 +45,8 @@ pub struct StressServo {
     pub diameter: f64,
     /// particle mass m used in the inertial number (pg)
     pub mass: f64,
+    /// relative stress error at which the rate saturates
+    pub band: f64,
 }
 
 /// The servo's decision for one step.
@@ -73,7 +76,7 @@ impl StressServo {
         let sigma = self.measured(diag);
         let sref = self.target.max(self.stress_floor).max(1e-300);
         let rate_max = (self.inertial_number * (sref * self.diameter / self.mass).sqrt()).min(self.max_strain_per_step / dt);
-        let rate = rate_max * ((sigma - self.target) / sref).clamp(-1.0, 1.0);
+        let rate = rate_max * ((sigma - self.target) / (self.band * sref)).clamp(-1.0, 1.0);
         let strain_rate = match self.mode {
             ControlMode::Isotropic => DVec3::splat(rate),
             _ => DVec3::new(0.0, 0.0, rate),
@@ -96,6 +99,7 @@ mod tests {
             stress_floor: 0.1,
             diameter: 2.0,
             mass: 1.09,
+            band: 1.0,
         };
         let lo = s.step(DVec3::new(10.0, 10.0, 10.0), 1e-5);
         let hi = s.step(DVec3::new(500.0, 500.0, 500.0), 1e-5);

@@ -53,34 +53,41 @@ pub fn normals(seed: u64, step: u64, id: u64, channel: u64) -> DVec3 {
 
 impl Langevin {
     /// Add the Langevin forces and torques to `sys.particles.f` / `.torque`; returns the
-    /// power they deliver, Σ (F_L·v + τ_L·ω), evaluated with the current v and ω.
+    /// power they deliver, Σ (F_L·v + τ_L·ω), evaluated with the current v and ω (summed in
+    /// fixed chunks, in order, so bitwise independent of the thread schedule).
     pub fn apply(&self, sys: &mut System, dt: f64) -> f64 {
+        const CHUNK: usize = 1024;
         let kt = units::kt(self.temperature);
         let step = sys.step;
         let species = &sys.species;
         let p = &mut sys.particles;
-        p.f.par_iter_mut()
-            .zip(p.torque.par_iter_mut())
-            .zip(p.v.par_iter().zip(p.angmom.par_iter()))
-            .zip(p.q.par_iter().zip(p.kind.par_iter().zip(p.id.par_iter())))
-            .map(|(((f, t), (v, l)), (q, (&k, &id)))| {
-                let s = &species[k as usize];
-                let mut ff = -(s.mass / self.damp_trans) * *v;
-                let r = q.to_mat();
-                let lb = r.transpose() * *l;
-                let wb = lb / s.inertia;
-                let mut tb = -wb * s.inertia / self.damp_rot;
-                if self.random {
-                    ff += (2.0 * s.mass * kt / (self.damp_trans * dt)).sqrt() * normals(self.seed, step, id, 0);
-                    let amp = (2.0 * s.inertia * kt / (self.damp_rot * dt)).map(f64::sqrt);
-                    tb += amp * normals(self.seed, step, id, 1);
-                }
-                *f += ff;
-                let tl = r * tb;
-                *t += tl;
-                ff.dot(*v) + tb.dot(wb)
-            })
-            .sum()
+        let parts: Vec<f64> =
+            p.f.par_chunks_mut(CHUNK)
+                .zip(p.torque.par_chunks_mut(CHUNK))
+                .zip(p.v.par_chunks(CHUNK).zip(p.angmom.par_chunks(CHUNK)))
+                .zip(p.q.par_chunks(CHUNK).zip(p.kind.par_chunks(CHUNK).zip(p.id.par_chunks(CHUNK))))
+                .map(|(((f, t), (v, l)), (q, (kind, id)))| {
+                    let mut power = 0.0;
+                    for k in 0..f.len() {
+                        let s = &species[kind[k] as usize];
+                        let mut ff = -(s.mass / self.damp_trans) * v[k];
+                        let r = q[k].to_mat();
+                        let lb = r.transpose() * l[k];
+                        let wb = lb / s.inertia;
+                        let mut tb = -wb * s.inertia / self.damp_rot;
+                        if self.random {
+                            ff += (2.0 * s.mass * kt / (self.damp_trans * dt)).sqrt() * normals(self.seed, step, id[k], 0);
+                            let amp = (2.0 * s.inertia * kt / (self.damp_rot * dt)).map(f64::sqrt);
+                            tb += amp * normals(self.seed, step, id[k], 1);
+                        }
+                        f[k] += ff;
+                        t[k] += r * tb;
+                        power += ff.dot(v[k]) + tb.dot(wb);
+                    }
+                    power
+                })
+                .collect();
+        parts.into_iter().sum()
     }
 }
 

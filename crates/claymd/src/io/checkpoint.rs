@@ -12,7 +12,7 @@ use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"CLAYMDCK";
 /// Checkpoint format version; bumped whenever [`Checkpoint`] changes.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 
 /// Everything a resumed run needs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -43,6 +43,12 @@ pub struct Checkpoint {
     pub trace_bytes: u64,
     /// start position of the traced particle
     pub trace_x0: crate::math::DVec3,
+    /// progress through the stage schedule
+    pub stage: Option<crate::protocol::runner::StageState>,
+    /// byte length of curves.csv at this step
+    pub curves_bytes: u64,
+    /// configurational virial of the last force evaluation (the box servo's input)
+    pub last_virial: [f64; 9],
 }
 
 /// Encode and write atomically.

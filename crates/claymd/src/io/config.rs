@@ -42,6 +42,9 @@ pub struct Config {
     /// prescribed motion of chosen particles
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub motion: Vec<MotionConfig>,
+    /// a schedule of loading stages (replaces `run.steps`)
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stage: Vec<StageConfig>,
     /// output files
     #[serde(default)]
     pub output: OutputConfig,
@@ -297,6 +300,54 @@ fn default_k_t() -> f64 {
     1e5
 }
 
+/// Kind of a loading stage.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StageKind {
+    /// the sample as `[system]` prepares it (no loading)
+    Prepare,
+    /// isotropic compression to `p_kpa`
+    Isotropic,
+    /// one-dimensional loading through `targets_kpa` in order
+    Oedometer,
+}
+
+/// `[[stage]]`: one loading stage.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageConfig {
+    /// `prepare`, `isotropic` or `oedometer`
+    pub kind: StageKind,
+    /// isotropic target p' (kPa)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p_kpa: Option<f64>,
+    /// oedometer targets σ'_v (kPa), in order (up or down)
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub targets_kpa: Vec<f64>,
+    /// relative tolerance of the window-averaged stress
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+    /// window of the equilibrium criterion (steps)
+    #[serde(default = "default_window")]
+    pub window: u64,
+    /// step budget per target; reaching it is reported as not converged
+    #[serde(default = "default_max_steps")]
+    pub max_steps: u64,
+    /// friction during this stage (replaces `[friction]`; `{ mu = 0.0, h_f = … }` to switch it off)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<FrictionConfig>,
+}
+
+fn default_tolerance() -> f64 {
+    0.01
+}
+fn default_window() -> u64 {
+    1000
+}
+fn default_max_steps() -> u64 {
+    1_000_000
+}
+
 /// `[[motion]]`: prescribed motion of particles chosen by id (as LAMMPS `fix move`,
 /// `fix setforce` and `fix addforce`): the listed velocity components follow a schedule of
 /// segments (their forces are discarded), the other components stay free and feel
@@ -413,6 +464,13 @@ pub struct ControlConfig {
     /// floor of the reference stress in the rate law (kPa)
     #[serde(default = "default_stress_floor")]
     pub stress_floor_kpa: f64,
+    /// relative stress error at which the strain rate saturates at its cap
+    #[serde(default = "default_band")]
+    pub proportional_band: f64,
+}
+
+fn default_band() -> f64 {
+    0.1
 }
 
 fn default_inertial_number() -> f64 {
@@ -964,6 +1022,42 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
             law(&mut p, &base, fp.mu, fp.h_f, fp.k_t, fp.gamma_t);
         }
     }
+    for (n, st) in c.stage.iter().enumerate() {
+        let base = format!("stage[{n}]");
+        match st.kind {
+            StageKind::Prepare => {
+                if n > 0 {
+                    p.push(format!("{base}.kind"), "\"prepare\"", "only the first stage can prepare the sample");
+                }
+            }
+            StageKind::Isotropic => match st.p_kpa {
+                Some(v) if v.is_finite() && v > 0.0 => {}
+                v => p.push(format!("{base}.p_kpa"), format!("{v:?}"), "an isotropic stage needs p_kpa > 0"),
+            },
+            StageKind::Oedometer => {
+                if st.targets_kpa.is_empty() {
+                    p.push(format!("{base}.targets_kpa"), "[]", "an oedometer stage needs targets");
+                }
+                for (k, v) in st.targets_kpa.iter().enumerate() {
+                    if !(v.is_finite() && *v > 0.0) {
+                        p.push(format!("{base}.targets_kpa[{k}]"), v, "must be > 0 kPa");
+                    }
+                }
+            }
+        }
+        if !(st.tolerance.is_finite() && st.tolerance > 0.0 && st.tolerance < 1.0) {
+            p.push(format!("{base}.tolerance"), st.tolerance, "must be in (0, 1)");
+        }
+        if st.window == 0 || st.max_steps < st.window {
+            p.push(format!("{base}.window"), st.window, "must be ≥ 1 and ≤ max_steps");
+        }
+        if st.friction.is_some() && c.interaction.kind != InteractionKind::Clay {
+            p.push(format!("{base}.friction"), "(given)", "friction needs kind = \"clay\"");
+        }
+    }
+    if !c.stage.is_empty() && c.control.is_none() {
+        p.push("control", "(missing)", "stages need [control] for the servo settings (mode and target come from each stage)");
+    }
     if let Some(k) = &c.control {
         if !(k.target_kpa.is_finite() && k.target_kpa > 0.0 && k.target_kpa <= 1e7) {
             p.push("control.target_kpa", k.target_kpa, "must be in (0, 1e7] kPa");
@@ -975,6 +1069,9 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
             p.push("control.max_strain_per_step", k.max_strain_per_step, "must be in (0, 0.01]");
         }
         p.positive("control.stress_floor_kpa", k.stress_floor_kpa);
+        if !(k.proportional_band.is_finite() && k.proportional_band > 0.0 && k.proportional_band <= 10.0) {
+            p.push("control.proportional_band", k.proportional_band, "must be in (0, 10]");
+        }
     }
     for (n, m) in c.motion.iter().enumerate() {
         if m.ids.is_empty() {

@@ -314,7 +314,12 @@ fn motions_from_config(config: &Config, sys: &System) -> Result<Vec<Motion>> {
 
 /// The friction model of a configuration (`[friction]`), checked against the clay gap cut-off.
 pub fn friction_from_config(config: &Config, species: &[Species]) -> Result<Option<Friction>> {
-    let Some(f) = &config.friction else { return Ok(None) };
+    friction_from(config.friction.as_ref(), config, species)
+}
+
+/// The friction model of a `[friction]` table (or a stage's override).
+pub fn friction_from(f: Option<&crate::io::config::FrictionConfig>, config: &Config, species: &[Species]) -> Result<Option<Friction>> {
+    let Some(f) = f else { return Ok(None) };
     let nt = species.len();
     let base = FrictionLaw { mu: f.mu, h_f: f.h_f, k_t: f.k_t, gamma_t: f.gamma_t };
     let mut laws = vec![base; nt * nt];
@@ -405,6 +410,7 @@ impl Simulation {
                 stress_floor: k.stress_floor_kpa,
                 diameter: d,
                 mass: m,
+                band: k.proportional_band,
             }
         });
         let trace = match &config.output.trace {
@@ -560,6 +566,30 @@ impl Simulation {
         } else {
             self.nl.build(&mut self.system)
         }
+    }
+
+    /// Replace the friction model (stages switch it), keeping the history of a model that stays on.
+    pub fn set_friction(&mut self, friction: Option<Friction>) {
+        match &friction {
+            Some(_) if self.history.len() != self.nl.pairs() => {
+                self.history = vec![History::default(); self.nl.pairs()];
+                self.count_row_contacts();
+            }
+            Some(_) => {}
+            None => {
+                // erasing the springs dissipates their energy
+                if let Some(old) = &self.friction {
+                    for (k, h) in self.history.iter().enumerate().filter(|(_, h)| h.active) {
+                        let (i, j) = (self.nl.first[k], self.nl.partner[k]);
+                        let law = old.law(self.system.particles.kind[i as usize], self.system.particles.kind[j as usize]);
+                        self.w_friction += 0.5 * law.k_t * h.xi.length_squared();
+                    }
+                }
+                self.history.clear();
+                self.row_contacts.clear();
+            }
+        }
+        self.friction = friction;
     }
 
     /// Rebuild the neighbour list now (carrying the friction history), whatever the skin says.
@@ -720,6 +750,8 @@ pub mod files {
     pub const DUMP: &str = "dump.lammpstrj";
     /// checkpoint
     pub const CHECKPOINT: &str = "checkpoint.bin";
+    /// one row per stage target
+    pub const CURVES: &str = "curves.csv";
 }
 
 /// A run attached to its output folder.
@@ -734,6 +766,140 @@ pub struct Driver {
     trace: Option<TraceWriter>,
     /// last step of the run
     pub total_steps: u64,
+    stages: Option<Stages>,
+}
+
+/// One target of a schedule.
+#[derive(Clone, Debug)]
+struct Target {
+    stage: usize,
+    mode: crate::control::ControlMode,
+    target: f64,
+    tolerance: f64,
+    window: u64,
+    max_steps: u64,
+}
+
+/// Progress through the schedule (part of the checkpoint).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StageState {
+    /// index of the current target in the flattened schedule
+    pub target: usize,
+    /// steps spent on it
+    pub steps: u64,
+    /// the controlled stress over the last `window` steps
+    pub window: Vec<f64>,
+}
+
+struct Stages {
+    targets: Vec<Target>,
+    state: StageState,
+    curves: std::fs::File,
+    curves_path: PathBuf,
+}
+
+/// Column names of `curves.csv`.
+pub const CURVE_COLUMNS: &[&str] = &[
+    "stage",
+    "target_kpa",
+    "sigma_v_kpa",
+    "sigma_h_kpa",
+    "p_kpa",
+    "q_kpa",
+    "k0",
+    "e",
+    "phi_xx",
+    "phi_yy",
+    "phi_zz",
+    "coordination",
+    "ff",
+    "ef",
+    "ee",
+    "sliding_fraction",
+    "w_friction",
+    "inertial_number",
+    "steps",
+    "converged",
+    "pxx",
+    "pyy",
+    "pzz",
+    "pxy",
+    "pxz",
+    "pyz",
+    "phi_xy",
+    "phi_xz",
+    "phi_yz",
+    "phi_1",
+    "phi_2",
+    "phi_3",
+];
+
+fn flatten_targets(c: &Config) -> Vec<Target> {
+    use crate::control::ControlMode;
+    use crate::io::config::StageKind;
+    let mut out = Vec::new();
+    for (n, st) in c.stage.iter().enumerate() {
+        let (mode, list) = match st.kind {
+            StageKind::Prepare => continue,
+            StageKind::Isotropic => (ControlMode::Isotropic, vec![st.p_kpa.expect("validated")]),
+            StageKind::Oedometer => (ControlMode::Oedometer, st.targets_kpa.clone()),
+        };
+        for t in list {
+            out.push(Target { stage: n, mode, target: t, tolerance: st.tolerance, window: st.window, max_steps: st.max_steps });
+        }
+    }
+    out
+}
+
+impl Stages {
+    fn open(dir: &Path, c: &Config, state: StageState) -> Result<Stages> {
+        use std::io::Write;
+        let path = dir.join(files::CURVES);
+        let mut f = std::fs::OpenOptions::new().create(true).append(true).open(&path).map_err(|e| Error::io(&path, e))?;
+        if f.metadata().map_err(|e| Error::io(&path, e))?.len() == 0 {
+            writeln!(f, "{}", CURVE_COLUMNS.join(",")).map_err(|e| Error::io(&path, e))?;
+        }
+        Ok(Stages { targets: flatten_targets(c), state, curves: f, curves_path: path })
+    }
+
+    fn row(&mut self, t: &Thermo, tg: &Target, converged: bool) -> Result<()> {
+        use std::io::Write;
+        let p = &t.pressure;
+        let (sv, sh) = (p.zz, 0.5 * (p.xx + p.yy));
+        let mut l = format!("{}", tg.stage + 1);
+        let vals = [
+            tg.target,
+            sv,
+            sh,
+            (p.xx + p.yy + p.zz) / 3.0,
+            sv - sh,
+            if sv != 0.0 { sh / sv } else { f64::NAN },
+            t.void_ratio,
+            t.fabric.xx,
+            t.fabric.yy,
+            t.fabric.zz,
+            t.coordination,
+            t.assoc[0],
+            t.assoc[1],
+            t.assoc[2],
+            t.sliding_fraction,
+            t.w_friction,
+            t.inertial_number,
+        ];
+        for v in vals {
+            l.push(',');
+            crate::io::fmt_f64(v, &mut l);
+        }
+        l.push_str(&format!(",{},{}", self.state.steps, u8::from(converged)));
+        for v in
+            [p.xx, p.yy, p.zz, p.xy, p.xz, p.yz, t.fabric.xy, t.fabric.xz, t.fabric.yz, t.fabric_eig[0], t.fabric_eig[1], t.fabric_eig[2]]
+        {
+            l.push(',');
+            crate::io::fmt_f64(v, &mut l);
+        }
+        l.push('\n');
+        self.curves.write_all(l.as_bytes()).map_err(|e| Error::io(&self.curves_path, e))
+    }
 }
 
 /// Appending writer of `[output.trace]` rows.
@@ -781,7 +947,7 @@ fn unwrapped(sys: &System, k: usize) -> DVec3 {
 
 fn prepare_out_dir(dir: &Path, force: bool) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let ours = [files::RUN_TOML, files::THERMO, files::DUMP, files::CHECKPOINT, files::PROVENANCE];
+    let ours = [files::RUN_TOML, files::THERMO, files::DUMP, files::CHECKPOINT, files::PROVENANCE, files::CURVES];
     for f in ours {
         let p = dir.join(f);
         if p.exists() {
@@ -809,10 +975,12 @@ impl Driver {
             (Some(t), Some(k)) => Some(TraceWriter::open(out_dir, t, unwrapped(&sim.system, k))?),
             _ => None,
         };
+        let stages = if lc.config.stage.is_empty() { None } else { Some(Stages::open(out_dir, &lc.config, StageState::default())?) };
         let mut d = Driver {
             thermo: ThermoWriter::open(&out_dir.join(files::THERMO))?,
             dump: DumpWriter::open(&out_dir.join(files::DUMP), &lc.config.output.dump.columns)?,
             trace,
+            stages,
             sim,
             total_steps: lc.config.run.steps,
             config: lc.config.clone(),
@@ -824,6 +992,7 @@ impl Driver {
         if let Some(t) = &mut d.trace {
             t.write(&d.sim)?;
         }
+        d.apply_target()?;
         d.checkpoint()?;
         Ok(d)
     }
@@ -839,11 +1008,14 @@ impl Driver {
         sim.w_damping = ck.w_damping;
         sim.w_friction = ck.w_friction;
         sim.w_box = ck.w_box;
-        sim.restore_contacts(&ck.contacts);
+        sim.last.virial = ck.last_virial;
         // cut the appended outputs back to the checkpoint so that no row appears twice
         let mut cut = vec![(files::THERMO.to_string(), ck.thermo_bytes), (files::DUMP.to_string(), ck.dump_bytes)];
         if let Some(t) = &lc.config.output.trace {
             cut.push((t.file.clone(), ck.trace_bytes));
+        }
+        if !lc.config.stage.is_empty() {
+            cut.push((files::CURVES.to_string(), ck.curves_bytes));
         }
         for (f, len) in cut {
             let p = out_dir.join(f);
@@ -851,20 +1023,76 @@ impl Driver {
             file.set_len(len).map_err(|e| Error::io(&p, e))?;
         }
         let total_steps = steps.unwrap_or(lc.config.run.steps);
+        let contacts = ck.contacts.clone();
         let trace = match &lc.config.output.trace {
             Some(t) => Some(TraceWriter::open(out_dir, t, ck.trace_x0)?),
             None => None,
         };
-        Ok(Driver {
+        let stages =
+            if lc.config.stage.is_empty() { None } else { Some(Stages::open(out_dir, &lc.config, ck.stage.clone().unwrap_or_default())?) };
+        let mut d = Driver {
             thermo: ThermoWriter::open(&out_dir.join(files::THERMO))?,
             dump: DumpWriter::open(&out_dir.join(files::DUMP), &lc.config.output.dump.columns)?,
             trace,
+            stages,
             sim,
             total_steps,
             config: lc.config,
             resolved_toml: ck.config_toml,
             out_dir: out_dir.to_path_buf(),
-        })
+        };
+        // the stage decides which friction model is on; then its springs come back
+        d.apply_target()?;
+        d.sim.restore_contacts(&contacts);
+        Ok(d)
+    }
+
+    /// Point the servo (and friction) at the current target of the schedule.
+    fn apply_target(&mut self) -> Result<()> {
+        let Some(st) = &self.stages else { return Ok(()) };
+        let Some(tg) = st.targets.get(st.state.target).cloned() else { return Ok(()) };
+        if let Some(servo) = &mut self.sim.servo {
+            servo.mode = tg.mode;
+            servo.target = tg.target;
+        }
+        let stage = &self.config.stage[tg.stage];
+        let f = friction_from(stage.friction.as_ref().or(self.config.friction.as_ref()), &self.config, &self.sim.system.species)?;
+        if f != self.sim.friction {
+            self.sim.set_friction(f);
+        }
+        // upper bound for progress: the steps so far plus every remaining budget
+        let remaining: u64 = st.targets[st.state.target..].iter().map(|t| t.max_steps).sum::<u64>() - st.state.steps;
+        self.total_steps = self.sim.system.step + remaining;
+        Ok(())
+    }
+
+    /// After a step of a staged run: update the window, and close the target when the
+    /// window-averaged stress is within tolerance (or the budget is spent). Returns true when
+    /// the whole schedule is done.
+    fn stage_step(&mut self) -> Result<bool> {
+        let Some(st) = &mut self.stages else { return Ok(false) };
+        let Some(tg) = st.targets.get(st.state.target).cloned() else { return Ok(true) };
+        let t = self.sim.thermo();
+        let diag = DVec3::new(t.pressure.xx, t.pressure.yy, t.pressure.zz);
+        let sigma = self.sim.servo.as_ref().map_or(0.0, |s| s.measured(diag));
+        st.state.steps += 1;
+        st.state.window.push(sigma);
+        if st.state.window.len() as u64 > tg.window {
+            st.state.window.remove(0);
+        }
+        let full = st.state.window.len() as u64 == tg.window;
+        let mean = st.state.window.iter().sum::<f64>() / st.state.window.len() as f64;
+        let converged = full && (mean - tg.target).abs() <= tg.tolerance * tg.target;
+        if converged || st.state.steps >= tg.max_steps {
+            st.row(&t, &tg, converged)?;
+            st.state = StageState { target: st.state.target + 1, steps: 0, window: Vec::new() };
+            let done = st.state.target >= st.targets.len();
+            if !done {
+                self.apply_target()?;
+            }
+            return Ok(done);
+        }
+        Ok(false)
     }
 
     /// Write a checkpoint of the current step.
@@ -890,6 +1118,12 @@ impl Driver {
                 None => 0,
             },
             trace_x0: self.trace.as_ref().map_or(DVec3::ZERO, |t| t.x0),
+            stage: self.stages.as_ref().map(|s| s.state.clone()),
+            last_virial: self.sim.last.virial,
+            curves_bytes: match &self.stages {
+                Some(s) => std::fs::metadata(&s.curves_path).map_err(|e| Error::io(&s.curves_path, e))?.len(),
+                None => 0,
+            },
         };
         checkpoint::write(&self.out_dir.join(files::CHECKPOINT), &ck)
     }
@@ -900,6 +1134,10 @@ impl Driver {
         let first = self.sim.system.step;
         let out = self.config.output.clone();
         let mut reason = StopReason::Completed;
+        let staged = self.stages.is_some();
+        if staged && self.stages.as_ref().is_some_and(|st| st.state.target >= st.targets.len()) {
+            self.total_steps = self.sim.system.step;
+        }
         while self.sim.system.step < self.total_steps {
             if interrupt.load(Ordering::Relaxed) {
                 reason = StopReason::Interrupted;
@@ -907,6 +1145,9 @@ impl Driver {
             }
             self.sim.step()?;
             let s = self.sim.system.step;
+            if staged && self.stage_step()? {
+                self.total_steps = s;
+            }
             if s % out.thermo_every == 0 || s == self.total_steps {
                 self.thermo.write(&self.sim.thermo(), self.sim.nl.builds)?;
             }
