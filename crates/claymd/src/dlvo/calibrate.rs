@@ -338,24 +338,7 @@ pub fn parameter_file(model: &DlvoModel, ph: f64, s: &CalibrationSettings, fits:
         a_exp: 1.0,
         cutoff: cutoff_um,
         wells: WellsConfig::default(),
-        domain_pair: fits
-            .iter()
-            .map(|f| {
-                let p = f.params;
-                DomainPairConfig {
-                    pair: f.pair.label().into(),
-                    gamma_sb: p.gamma_sb,
-                    sigma: p.sigma,
-                    c12: p.c12,
-                    c6: p.c6,
-                    c3: p.c3,
-                    h_th: p.h_th,
-                    a_q: p.a_q,
-                    b_q: p.b_q,
-                    c_q: p.c_q,
-                }
-            })
-            .collect(),
+        domain_pair: fits.iter().map(|f| DomainPairConfig::from_radial(f.pair, &f.params)).collect(),
     };
     format!(
         "# claymd clay parameters for kaolinite at pH {ph}, calibrated to DLVO (SPEC §3.5).\n# Regenerate with: claymd calibrate --ph {ph} --out DIR\n# Units: µm and 1e-15 J (a_q in 1e-15 J/µm², b_q in 1e-15 J/µm).\n{}",

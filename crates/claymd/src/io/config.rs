@@ -205,6 +205,39 @@ pub struct DomainPairConfig {
     pub c_q: f64,
 }
 
+impl DomainPairConfig {
+    /// The radial function these coefficients describe.
+    pub fn radial(&self) -> crate::dlvo::calibrate::RadialParams {
+        crate::dlvo::calibrate::RadialParams {
+            gamma_sb: self.gamma_sb,
+            sigma: self.sigma,
+            c12: self.c12,
+            c6: self.c6,
+            c3: self.c3,
+            h_th: self.h_th,
+            a_q: self.a_q,
+            b_q: self.b_q,
+            c_q: self.c_q,
+        }
+    }
+
+    /// The table entry of a fitted radial function.
+    pub fn from_radial(pair: crate::dlvo::DomainPair, p: &crate::dlvo::calibrate::RadialParams) -> Self {
+        DomainPairConfig {
+            pair: pair.label().into(),
+            gamma_sb: p.gamma_sb,
+            sigma: p.sigma,
+            c12: p.c12,
+            c6: p.c6,
+            c3: p.c3,
+            h_th: p.h_th,
+            a_q: p.a_q,
+            b_q: p.b_q,
+            c_q: p.c_q,
+        }
+    }
+}
+
 /// A clay parameter file (`claymd calibrate` output, and the built-in presets).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -65,17 +65,7 @@ pub fn clay_from_config(c: &InteractionConfig, species: &[Species]) -> Result<Cl
     for d in &c.domain_pair {
         let dp = DomainPair::from_label(&d.pair).expect("validated label");
         let k = DomainPair::ALL.iter().position(|&q| q == dp).expect("listed");
-        radial[k] = RadialParams {
-            gamma_sb: d.gamma_sb,
-            sigma: d.sigma,
-            c12: d.c12,
-            c6: d.c6,
-            c3: d.c3,
-            h_th: d.h_th,
-            a_q: d.a_q,
-            b_q: d.b_q,
-            c_q: d.c_q,
-        };
+        radial[k] = d.radial();
     }
     let wells = c.wells.clone().unwrap_or_default();
     let params = ClayParams {
