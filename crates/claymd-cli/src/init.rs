@@ -25,7 +25,7 @@ type Example = (&'static str, &'static str, &'static str, &'static [(&'static st
 
 const EXAMPLES: &[Example] = &[
     ("default", "the built-in default run (as `claymd run` without a config)", claymd::io::config::DEFAULT_CONFIG, &[]),
-    ("quickstart", "two-minute Gay-Berne smoke run (same as default)", include_str!("../../../examples/quickstart.toml"), &[]),
+    ("quickstart", "two-minute Gay-Berne smoke run (the engine check)", include_str!("../../../examples/quickstart.toml"), &[]),
     (
         "lammps-parity",
         "300 Gay-Berne discs for a side-by-side check with LAMMPS",

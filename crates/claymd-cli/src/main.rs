@@ -11,10 +11,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 mod bench;
+mod curves_plot;
 mod dlvo_cmd;
 mod init;
 mod plot;
 mod render;
+mod sweep;
 
 /// Particle-scale molecular dynamics of clay platelets (rigid ellipsoids, Gay-Berne-type
 /// potentials, LAMMPS `units micro`: µm, pg, µs, energy 1e-15 J, pressure kPa).
@@ -46,6 +48,9 @@ enum Command {
         /// worker threads (default: run.threads, else all cores)
         #[arg(long)]
         threads: Option<usize>,
+        /// checkpoint and stop when the parent process goes away (used by `claymd sweep`)
+        #[arg(long, hide = true)]
+        watch_parent: bool,
     },
     /// Check a configuration and report every problem
     Validate {
@@ -68,6 +73,9 @@ enum Command {
         /// worker threads (use the run's count for a bitwise-identical continuation)
         #[arg(long)]
         threads: Option<usize>,
+        /// checkpoint and stop when the parent process goes away (used by `claymd sweep`)
+        #[arg(long, hide = true)]
+        watch_parent: bool,
     },
     /// Measure particle-steps per second on the Gay-Berne disc benchmark
     Bench(bench::BenchArgs),
@@ -77,6 +85,10 @@ enum Command {
     Calibrate(dlvo_cmd::CalibrateArgs),
     /// Draw the microfabric: an x–z slab, platelets coloured by orientation
     Render(render::RenderArgs),
+    /// Plot curves.csv of one or more runs: e–log σ'v, K0–σ'v, Φzz–log σ'v, unload–reload
+    Plot(curves_plot::PlotArgs),
+    /// Run a parameter grid of compression experiments, with summary.csv and overlay plots
+    Sweep(sweep::SweepArgs),
     /// Write the built-in default (or a named example) as a config file to edit
     Init(init::InitArgs),
 }
@@ -116,8 +128,28 @@ fn progress_bar(quiet: bool, total: u64, start: u64) -> ProgressBar {
     pb
 }
 
-fn drive(mut d: Driver, dir: &Path, quiet: bool) -> Result<ExitCode, claymd::Error> {
+/// Set `flag` when this process's parent exits (it is re-parented), so that a run started by
+/// a sweep that was killed checkpoints and stops instead of racing a re-run of the sweep.
+fn watch_parent(flag: &Arc<AtomicBool>) {
+    #[cfg(unix)]
+    {
+        let parent = std::os::unix::process::parent_id();
+        let f = flag.clone();
+        std::thread::spawn(move || loop {
+            std::thread::sleep(std::time::Duration::from_millis(250));
+            if std::os::unix::process::parent_id() != parent {
+                f.store(true, Ordering::SeqCst);
+                return;
+            }
+        });
+    }
+}
+
+fn drive(mut d: Driver, dir: &Path, quiet: bool, watch: bool) -> Result<ExitCode, claymd::Error> {
     let flag = interrupt_flag();
+    if watch {
+        watch_parent(&flag);
+    }
     let pb = progress_bar(quiet, d.total_steps, d.sim.system.step);
     let res = d.run(&flag, &mut |s, _| pb.set_position(s));
     pb.finish_and_clear();
@@ -145,11 +177,53 @@ fn drive(mut d: Driver, dir: &Path, quiet: bool) -> Result<ExitCode, claymd::Err
         );
         eprintln!("outputs in {}: thermo.csv, dump.lammpstrj, checkpoint.bin, run.toml, provenance.toml", dir.display());
     }
+    if summary.reason == StopReason::Completed && dir.join("curves.csv").exists() {
+        for f in stage_figures(dir) {
+            if !quiet {
+                eprintln!("wrote {}", f.display());
+            }
+        }
+    }
     if summary.reason == StopReason::Interrupted {
         eprintln!("interrupted at step {}; continue with: claymd resume {}", summary.step, dir.display());
         return Ok(ExitCode::from(130));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The figures of a finished staged run (curves and one microfabric picture per stage, from
+/// the frame written at its end). A figure that cannot be drawn is a warning, not a failure:
+/// the run's data are already safe.
+fn stage_figures(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let rows = match claymd::analysis::curves::read(&dir.join("curves.csv")) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("warning: no figures: {e}");
+            return out;
+        }
+    };
+    let name = dir.file_name().map_or_else(|| dir.display().to_string(), |s| s.to_string_lossy().into_owned());
+    match curves_plot::figures(dir, &[curves_plot::RunCurve { label: name, rows: rows.clone() }]) {
+        Ok(f) => out.extend(f),
+        Err(e) => eprintln!("warning: no curve figures: {e}"),
+    }
+    let mut stages: Vec<(usize, u64)> = Vec::new();
+    for r in &rows {
+        match stages.last_mut() {
+            Some(l) if l.0 == r.stage => l.1 = r.step,
+            _ => stages.push((r.stage, r.step)),
+        }
+    }
+    if dir.join("dump.lammpstrj").exists() {
+        for (stage, step) in stages {
+            match render::picture(dir, Some(step), Some(dir.join(format!("fabric_stage{stage}.png")))) {
+                Ok(p) => out.push(p),
+                Err(e) => eprintln!("warning: no picture of stage {stage}: {e}"),
+            }
+        }
+    }
+    out
 }
 
 fn provenance(seeds: Vec<u64>) -> Provenance {
@@ -167,7 +241,7 @@ fn provenance(seeds: Vec<u64>) -> Provenance {
 fn real_main() -> Result<ExitCode, claymd::Error> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { config, output, set, force, quiet, threads } => {
+        Command::Run { config, output, set, force, quiet, threads, watch_parent } => {
             let lc = match &config {
                 Some(p) => LoadedConfig::from_file(p, &set)?,
                 None => LoadedConfig::builtin(&set)?,
@@ -199,7 +273,7 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
                     dir.display()
                 );
             }
-            drive(d, &dir, quiet)
+            drive(d, &dir, quiet, watch_parent)
         }
         Command::Validate { config, set } => {
             let lc = LoadedConfig::from_file(&config, &set)?;
@@ -218,19 +292,21 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Resume { dir, steps, quiet, threads } => {
+        Command::Resume { dir, steps, quiet, threads, watch_parent } => {
             set_threads(threads.unwrap_or(0));
             let d = Driver::resume(&dir, steps)?;
             if !quiet {
                 eprintln!("resuming {} at step {} of {}", dir.display(), d.sim.system.step, d.total_steps);
             }
-            drive(d, &dir, quiet)
+            drive(d, &dir, quiet, watch_parent)
         }
         Command::Bench(args) => bench::run(args),
         Command::Dlvo(args) => dlvo_cmd::dlvo(args),
         Command::Calibrate(args) => dlvo_cmd::calibrate_cmd(args),
         Command::Render(args) => render::run(args),
         Command::Init(args) => init::run(args),
+        Command::Plot(args) => curves_plot::run(args),
+        Command::Sweep(args) => sweep::run(args),
     }
 }
 

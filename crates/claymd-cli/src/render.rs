@@ -69,7 +69,18 @@ pub fn projected_outline(centre: DVec3, q: Quat, radii: DVec3, points: usize) ->
         .collect()
 }
 
+/// Draw the frame at `step` (default: the last) of the run in `dir` into `output` (default:
+/// `DIR/fabric_step<S>.png`); returns the file written.
+pub fn picture(dir: &std::path::Path, step: Option<u64>, output: Option<PathBuf>) -> Result<PathBuf, claymd::Error> {
+    draw(&RenderArgs { dir: dir.to_path_buf(), step, slab: None, y_centre: None, output })
+}
+
 pub fn run(a: RenderArgs) -> Result<ExitCode, claymd::Error> {
+    draw(&a)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn draw(a: &RenderArgs) -> Result<PathBuf, claymd::Error> {
     let dump = if a.dir.is_dir() { a.dir.join("dump.lammpstrj") } else { a.dir.clone() };
     let f = read_frame(&dump, a.step)?;
     let col = |n: &str| f.column(n);
@@ -152,7 +163,7 @@ pub fn run(a: RenderArgs) -> Result<ExitCode, claymd::Error> {
     }
     std::fs::rename(&tmp, &out).map_err(|x| claymd::Error::io(&out, x))?;
     eprintln!("drew {drawn} platelets of {} → {}", f.rows.len(), out.display());
-    Ok(ExitCode::SUCCESS)
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -31,13 +31,60 @@ fn help_lists_the_subcommands() {
     }
 }
 
+/// The built-in default with small step budgets: the same path (prepare, isotropic, the
+/// unload–reload loop) in seconds.
+const SHORT: [&str; 5] =
+    ["stage[1].max_steps=3000", "stage[1].window=200", "stage[2].max_steps=800", "stage[2].window=200", "output.dump.every=2000"];
+
 #[test]
-fn default_run_writes_curves_trajectory_and_checkpoint() {
-    // the built-in default, as `claymd run` with no arguments
+fn default_run_is_a_compression_experiment_with_curves_figures_and_pictures() {
+    // the built-in default (`claymd run` with no arguments), with small step budgets
     let dir = temp_dir("default");
-    let o = claymd(&["run", "--quiet"], &dir);
+    let mut args = vec!["run", "--quiet"];
+    for s in SHORT {
+        args.extend(["--set", s]);
+    }
+    let o = claymd(&args, &dir);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.join("runs/default");
+    for f in [
+        "thermo.csv",
+        "curves.csv",
+        "dump.lammpstrj",
+        "checkpoint.bin",
+        "run.toml",
+        "e_log_sigma_v.png",
+        "k0_sigma_v.png",
+        "phi_zz_log_sigma_v.png",
+        "unload_reload.png",
+        "fabric_stage2.png",
+        "fabric_stage3.png",
+    ] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    let rows = claymd::analysis::curves::read(&out.join("curves.csv")).unwrap();
+    let targets: Vec<f64> = rows.iter().map(|r| r.target).collect();
+    assert_eq!(targets, vec![0.1, 1.0, 10.0, 100.0, 200.0, 50.0, 10.0, 50.0, 200.0, 1000.0]);
+    assert!(rows.iter().all(|r| r.e.is_finite() && r.k0.is_finite() && r.sigma_v.is_finite()));
+    let b = claymd::analysis::curves::branches(&rows);
+    assert_eq!((b.a(), b.b(), b.c()), (Some(4), Some(6), Some(9)), "A = 200 kPa, B = 10 kPa, C = 1000 kPa");
+    // a frame at the end of each stage, for its picture
+    let dump = std::fs::read_to_string(out.join("dump.lammpstrj")).unwrap();
+    for r in [&rows[0], &rows[9]] {
+        assert!(dump.contains(&format!("ITEM: TIMESTEP\n{}\n", r.step)), "no frame at step {}", r.step);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn quickstart_run_writes_thermo_trajectory_and_checkpoint() {
+    // the engine's two-minute smoke run (the built-in default before the compression experiment)
+    let dir = temp_dir("quickstart");
+    let cfg = repo().join("examples/quickstart.toml");
+    let cfg = cfg.to_str().unwrap();
+    let o = claymd(&["run", cfg, "--quiet"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.join("runs/quickstart");
     for f in ["thermo.csv", "dump.lammpstrj", "checkpoint.bin", "run.toml", "provenance.toml"] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
@@ -73,10 +120,10 @@ fn default_run_writes_curves_trajectory_and_checkpoint() {
         assert!(prov.contains(k), "provenance lacks {k}");
     }
     // a second run into the same folder is refused, --force replaces it
-    let o = claymd(&["run", "--quiet", "--set", "run.steps=10"], &dir);
+    let o = claymd(&["run", cfg, "--quiet", "--set", "run.steps=10"], &dir);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("already holds a run"), "{}", stderr(&o));
-    let o = claymd(&["run", "--quiet", "--force", "--set", "run.steps=10"], &dir);
+    let o = claymd(&["run", cfg, "--quiet", "--force", "--set", "run.steps=10"], &dir);
     assert!(o.status.success(), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -223,7 +270,9 @@ fn clay_pair_examples_write_pe_forces_torques_and_associations() {
 fn render_draws_the_microfabric_of_a_run() {
     let dir = temp_dir("render");
     let out = dir.join("r");
-    assert!(claymd(&["run", "--quiet", "--set", "run.steps=0", "--output", out.to_str().unwrap()], &dir).status.success());
+    let cfg = repo().join("examples/quickstart.toml");
+    let run = ["run", cfg.to_str().unwrap(), "--quiet", "--set", "run.steps=0", "--output", out.to_str().unwrap()];
+    assert!(claymd(&run, &dir).status.success());
     let o = claymd(&["render", out.to_str().unwrap()], &dir);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("drew 100 platelets of 1000"), "one lattice layer of the 10×10×10 sample: {}", stderr(&o));
@@ -242,10 +291,17 @@ fn init_writes_a_config_that_runs_like_the_builtin_default() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(dir.join("claymd.toml").is_file());
     assert!(!claymd(&["init"], &dir).status.success(), "refuses to overwrite");
-    let a = claymd(&["run", "claymd.toml", "--quiet", "--set", "run.steps=300", "--output", "a"], &dir);
-    let b = claymd(&["run", "--quiet", "--set", "run.steps=300", "--output", "b"], &dir);
-    assert!(a.status.success() && b.status.success());
-    assert_eq!(std::fs::read(dir.join("a/thermo.csv")).unwrap(), std::fs::read(dir.join("b/thermo.csv")).unwrap());
+    let mut a = vec!["run", "claymd.toml", "--quiet", "--output", "a"];
+    let mut b = vec!["run", "--quiet", "--output", "b"];
+    for s in SHORT {
+        a.extend(["--set", s]);
+        b.extend(["--set", s]);
+    }
+    let (a, b) = (claymd(&a, &dir), claymd(&b, &dir));
+    assert!(a.status.success() && b.status.success(), "{}{}", stderr(&a), stderr(&b));
+    for f in ["thermo.csv", "curves.csv"] {
+        assert_eq!(std::fs::read(dir.join("a").join(f)).unwrap(), std::fs::read(dir.join("b").join(f)).unwrap(), "{f}");
+    }
     // an example with its data file
     let o = claymd(&["init", "friction-slide", "-o", "ex/slide.toml"], &dir);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -253,5 +309,156 @@ fn init_writes_a_config_that_runs_like_the_builtin_default() {
     assert!(claymd(&["validate", "ex/slide.toml"], &dir).status.success());
     let o = claymd(&["init", "nope"], &dir);
     assert!(!o.status.success() && stderr(&o).contains("choose one of: default, quickstart"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A tiny staged clay run (54 platelets) for sweep tests: a few seconds per run.
+const TINY: &str = r#"
+[system.lattice]
+n = [3, 3, 6]
+spacing = 2.05
+diameters = [2.0, 2.0, 0.2]
+orientation = "random"
+seed = 1
+[system.velocity]
+temperature = 300.0
+seed = 2
+[interaction]
+kind = "clay"
+preset = "kaolinite-ph8"
+[friction]
+mu = 1.0
+h_f = 0.2
+[integrator]
+timestep = 0.00002
+[neighbor]
+skin = 0.1
+[thermostat]
+kind = "langevin"
+random = false
+damp_trans = 0.08
+damp_rot = 0.024
+[control]
+mode = "none"
+target_kpa = 0.1
+inertial_number = 0.1
+[[stage]]
+kind = "prepare"
+[[stage]]
+kind = "isotropic"
+p_kpa = 0.02
+window = 200
+max_steps = 4000
+friction = { mu = 0.0, h_f = 0.2 }
+[[stage]]
+kind = "oedometer"
+targets_kpa = [0.05, 0.1, 0.03, 0.1, 0.2]
+window = 200
+max_steps = 2500
+[output]
+thermo_every = 100
+checkpoint_every = 500
+[output.dump]
+every = 1000
+"#;
+
+fn tiny_sweep(dir: &Path, out: &str) -> PathBuf {
+    std::fs::write(dir.join("tiny.toml"), TINY).unwrap();
+    let f = dir.join(format!("{out}.toml"));
+    std::fs::write(
+        &f,
+        format!(
+            "config = \"tiny.toml\"\noutput = \"{out}\"\njobs = 2\nthreads = 1\nshared_stages = 2\n[axes]\n\"friction.mu\" = [0.0, 1.0]\n\"system.velocity.seed\" = [2, 3]\n"
+        ),
+    )
+    .unwrap();
+    f
+}
+
+fn files_under(root: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push(p.strip_prefix(root).unwrap().to_path_buf());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn sweep_branches_from_shared_preparations_and_summarises() {
+    let dir = temp_dir("sweep");
+    let f = tiny_sweep(&dir, "out");
+    let o = claymd(&["sweep", f.to_str().unwrap()], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.join("out");
+    // one preparation per seed (μ only acts after it), four branches
+    let preps: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir() && p.file_name().unwrap().to_string_lossy().starts_with("prepared-"))
+        .collect();
+    assert_eq!(preps.len(), 2, "{preps:?}");
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let lines: Vec<&str> = summary.lines().collect();
+    assert_eq!(lines[0], "kind,run,friction.mu,system.velocity.seed,k0_1000,e_1000,cc,cs,loop_area,targets,converged_targets");
+    assert_eq!(lines.iter().filter(|l| l.starts_with("run,")).count(), 4);
+    assert_eq!(lines.iter().filter(|l| l.starts_with("mean,")).count(), 2, "mean over seeds per μ");
+    assert_eq!(lines.iter().filter(|l| l.starts_with("std,")).count(), 2);
+    for l in lines.iter().filter(|l| l.starts_with("run,")) {
+        let c: Vec<&str> = l.split(',').collect();
+        assert_eq!(c[9], "5", "five oedometer targets: {l}");
+        assert!(c[8].parse::<f64>().is_ok(), "a loop area: {l}");
+    }
+    // branches start where their preparation ended
+    let run = out.join("mu=1.0_seed=2");
+    let toml = std::fs::read_to_string(run.join("run.toml")).unwrap();
+    assert!(toml.contains("from = "), "{toml}");
+    for p in ["e_log_sigma_v.png", "unload_reload.png"] {
+        assert!(out.join("plots").join(p).is_file(), "missing overlay {p}");
+    }
+    // a second invocation repeats nothing
+    let o = claymd(&["sweep", f.to_str().unwrap()], &dir);
+    assert!(o.status.success());
+    assert_eq!(stderr(&o).matches("started").count(), 0, "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sweep_survives_sigkill_and_completes_without_repeating_a_run() {
+    let dir = temp_dir("sweep-kill");
+    let clean = tiny_sweep(&dir, "clean");
+    assert!(claymd(&["sweep", clean.to_str().unwrap()], &dir).status.success());
+    let killed = tiny_sweep(&dir, "killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_claymd"))
+        .args(["sweep", killed.to_str().unwrap()])
+        .current_dir(&dir)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(2500));
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(!dir.join("killed/summary.csv").exists(), "killed before the end");
+    std::thread::sleep(std::time::Duration::from_millis(1000)); // orphans checkpoint and stop
+    let o = claymd(&["sweep", killed.to_str().unwrap()], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // every data file equals the uninterrupted sweep's: nothing lost, nothing twice
+    let (a, b) = (dir.join("clean"), dir.join("killed"));
+    let fa = files_under(&a);
+    for f in &fa {
+        let name = f.to_string_lossy();
+        let data = ["curves.csv", "thermo.csv", "dump.lammpstrj", "summary.csv"];
+        if data.iter().any(|d| name.ends_with(d)) {
+            assert!(std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(), "{name} differs after the kill");
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

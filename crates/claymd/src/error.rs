@@ -62,6 +62,9 @@ pub enum Error {
     /// The box is too small for the cut-off and skin, or otherwise unusable.
     #[error("box: {0}")]
     Box(String),
+    /// A protocol step cannot be carried out (e.g. branching from an unfinished run).
+    #[error("protocol: {0}")]
+    Protocol(String),
     /// The model cannot handle the given input (e.g. a shape it does not implement).
     #[error("unsupported: {0}")]
     Unsupported(String),

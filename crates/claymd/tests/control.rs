@@ -84,11 +84,15 @@ kind = "isotropic"
 p_kpa = 0.047
 window = 200
 max_steps = 3000
+force_ratio = 0.0
+ke_ratio = 0.0
 [[stage]]
 kind = "oedometer"
 targets_kpa = [0.14, 0.3]
 window = 200
 max_steps = 1500
+force_ratio = 0.0
+ke_ratio = 0.0
 friction = { mu = 0.5, h_f = 0.2 }
 [output]
 thermo_every = 100
@@ -178,5 +182,31 @@ fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
     for f in ["curves.csv", "thermo.csv", "dump.lammpstrj"] {
         assert!(std::fs::read(dir.join("a").join(f)).unwrap() == std::fs::read(dir.join("b").join(f)).unwrap(), "{f} differs after resume");
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_equilibrium_criteria_hold_a_target_open() {
+    // the isotropic target of the schedule above converges on stress alone (previous test);
+    // with an unbalanced-force limit no sample can meet it stays open to the budget
+    use claymd::protocol::runner::Driver;
+    use std::sync::atomic::AtomicBool;
+    let (dir, lc) = staged_config(&["stage[1].force_ratio=1e-12", "stage[2].targets_kpa=[0.14]", "stage[2].ke_ratio=1e-12"]);
+    let prov = claymd::io::provenance::Provenance::default();
+    let mut a = Driver::start(&lc, &dir.join("a"), false, &prov).unwrap();
+    a.run(&AtomicBool::new(false), &mut |_, _| {}).unwrap();
+    let curves = std::fs::read_to_string(dir.join("a/curves.csv")).unwrap();
+    let mut lines = curves.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let col = |r: &Vec<&str>, n: &str| r[header.iter().position(|h| *h == n).unwrap()].parse::<f64>().unwrap();
+    assert_eq!(rows.len(), 2);
+    for (r, budget) in rows.iter().zip([3000.0, 1500.0]) {
+        assert_eq!((col(r, "converged"), col(r, "steps")), (0.0, budget), "held open to the budget");
+        assert!(col(r, "sigma_window_kpa").is_finite());
+    }
+    let (fr, ke) = (col(&rows[0], "force_ratio"), col(&rows[1], "ke_ratio"));
+    eprintln!("unbalanced-force ratio {fr:e}, kinetic-energy ratio {ke:e}");
+    assert!(fr > 1e-12 && fr < 1.0 && ke > 1e-12, "window means are reported");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,6 +1,8 @@
 //! Observables: kinetic energies, temperature, stress tensor (SPEC §5), void ratio and the
 //! fabric tensor Φ_ij = (1/N) Σ n_i n_j of the platelet normals.
 
+pub mod curves;
+
 use crate::interaction::PairSums;
 use crate::math::{sym_eigen, DVec3, Sym3};
 use crate::system::System;
@@ -92,6 +94,13 @@ pub fn kinetic(sys: &System) -> (f64, f64, [f64; 9]) {
         }
         a
     })
+}
+
+/// Σ_k |f_k| over a per-particle vector field, in fixed chunks added in order (deterministic).
+pub fn norm_sum(f: &[crate::math::DVec3]) -> f64 {
+    const CHUNK: usize = 1024;
+    let parts: Vec<f64> = f.par_chunks(CHUNK).map(|c| c.iter().map(|v| v.length()).sum::<f64>()).collect();
+    parts.into_iter().sum()
 }
 
 /// Fabric tensor Φ = (1/N) Σ n ⊗ n over the minor axes.

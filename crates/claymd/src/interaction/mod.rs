@@ -80,6 +80,8 @@ pub struct PairSums {
     pub interacting: u64,
     /// summed association weights (ff, ef, ee)
     pub assoc: [f64; 3],
+    /// Σ_pairs |F_ij|, the denominator of the unbalanced-force ratio (SPEC §7.4)
+    pub force_sum: f64,
     /// friction totals
     pub friction: friction::FrictionSums,
 }
@@ -92,6 +94,7 @@ impl std::ops::Add for PairSums {
             self.virial[k] += o.virial[k];
         }
         self.interacting += o.interacting;
+        self.force_sum += o.force_sum;
         for k in 0..3 {
             self.assoc[k] += o.assoc[k];
         }
@@ -251,6 +254,7 @@ fn first_pass<I: PairInteraction>(
                         }
                     }
                     sums.interacting += 1;
+                    sums.force_sum += t.force_i.length();
                     for a in 0..3 {
                         sums.assoc[a] += t.assoc[a];
                     }

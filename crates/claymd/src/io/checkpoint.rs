@@ -12,7 +12,7 @@ use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"CLAYMDCK";
 /// Checkpoint format version; bumped whenever [`Checkpoint`] changes.
-pub const VERSION: u32 = 4;
+pub const VERSION: u32 = 5;
 
 /// Everything a resumed run needs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

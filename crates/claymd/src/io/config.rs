@@ -133,6 +133,10 @@ pub struct InteractionConfig {
     /// clay parameter file written by `claymd calibrate`, relative to this config (clay)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub parameters: Option<PathBuf>,
+    /// where the clay tables came from (`preset kaolinite-ph8` or the parameter file); written
+    /// into `run.toml` when a preset or file is resolved into tables, informational only
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
     /// A: exponent of the face weights w = (cos²θ)^A (clay)
     #[serde(default, rename = "A", skip_serializing_if = "Option::is_none")]
     pub a_exp: Option<f64>,
@@ -357,6 +361,11 @@ pub struct StageConfig {
     /// oedometer targets σ'_v (kPa), in order (up or down)
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub targets_kpa: Vec<f64>,
+    /// log-spaced segments `[from, to, per_decade]` appended after `targets_kpa`: each gives
+    /// the targets from·10^(k/per_decade) strictly after `from` up to `to` inclusive (up or
+    /// down), so `[[0.1, 200, 10], [200, 10, 10], [10, 1000, 10]]` is the paper's loop
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub log_steps: Vec<[f64; 3]>,
     /// relative tolerance of the window-averaged stress
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
@@ -366,9 +375,47 @@ pub struct StageConfig {
     /// step budget per target; reaching it is reported as not converged
     #[serde(default = "default_max_steps")]
     pub max_steps: u64,
+    /// equilibrium: window mean of Σ_k|F_k| / Σ_pairs|F_ij| must be below this (0: off)
+    #[serde(default = "default_force_ratio")]
+    pub force_ratio: f64,
+    /// equilibrium: window mean of the kinetic energy over the window mean of |pair energy|
+    /// must be below this (0: off)
+    #[serde(default = "default_ke_ratio")]
+    pub ke_ratio: f64,
+    /// inertial-number limit during this stage (replaces `control.inertial_number`)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertial_number: Option<f64>,
+    /// `prepare` only: take the sample from the checkpoint of another run (its output
+    /// folder, relative to this config file) instead of `[system]`
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from: Option<PathBuf>,
     /// friction during this stage (replaces `[friction]`; `{ mu = 0.0, h_f = … }` to switch it off)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction: Option<FrictionConfig>,
+}
+
+fn default_force_ratio() -> f64 {
+    1e-3
+}
+fn default_ke_ratio() -> f64 {
+    1e-4
+}
+
+impl StageConfig {
+    /// The oedometer targets in order: `targets_kpa`, then the `log_steps` segments expanded
+    /// (the last point of a segment is exactly `to`).
+    pub fn targets(&self) -> Vec<f64> {
+        let mut out = self.targets_kpa.clone();
+        for &[a, b, n] in &self.log_steps {
+            let decades = (b / a).log10();
+            let steps = (decades.abs() * n).ceil().max(1.0) as usize;
+            for k in 1..=steps {
+                let t = if k == steps { b } else { a * 10f64.powf(decades * k as f64 / steps as f64) };
+                out.push(t);
+            }
+        }
+        out
+    }
 }
 
 fn default_tolerance() -> f64 {
@@ -667,12 +714,36 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> std::result:
     let keys: Vec<&str> = path.split('.').collect();
     let mut cur = table;
     for (n, k) in keys.iter().enumerate() {
-        if n + 1 == keys.len() {
-            cur.insert(k.to_string(), parsed);
+        // `name[i]` selects table i of an array of tables (e.g. `stage[2].friction.mu`)
+        let (name, index) = match k.strip_suffix(']').and_then(|x| x.split_once('[')) {
+            Some((name, i)) => {
+                (name, Some(i.parse::<usize>().map_err(|_| format!("--set {assignment}: `{k}`: the index must be a number"))?))
+            }
+            None => (*k, None),
+        };
+        let last = n + 1 == keys.len();
+        if last && index.is_none() {
+            cur.insert(name.to_string(), parsed);
             return Ok(());
         }
-        let entry = cur.entry(k.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        cur = entry.as_table_mut().ok_or_else(|| format!("--set {assignment}: `{}` is not a table", keys[..=n].join(".")))?;
+        let whole = keys[..=n].join(".");
+        let entry = match index {
+            Some(i) => {
+                let arr = cur
+                    .get_mut(name)
+                    .and_then(|v| v.as_array_mut())
+                    .ok_or_else(|| format!("--set {assignment}: `{name}` is not an array of tables"))?;
+                let len = arr.len();
+                let v = arr.get_mut(i).ok_or_else(|| format!("--set {assignment}: `{whole}`: index out of range (it has {len})"))?;
+                if last {
+                    *v = parsed;
+                    return Ok(());
+                }
+                v
+            }
+            None => cur.entry(name.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new())),
+        };
+        cur = entry.as_table_mut().ok_or_else(|| format!("--set {assignment}: `{whole}` is not a table"))?;
     }
     Ok(())
 }
@@ -739,10 +810,23 @@ impl LoadedConfig {
         })
     }
 
-    /// The fully resolved configuration as TOML (data path made absolute), for `run.toml`.
+    /// The run folder a `prepare` stage takes its sample from (`stage[0].from`), resolved
+    /// against the config's folder.
+    pub fn from_path(&self) -> Option<PathBuf> {
+        self.config.stage.first().and_then(|s| s.from.as_ref()).map(|d| {
+            let p = if d.is_absolute() { d.clone() } else { self.base_dir.join(d) };
+            std::path::absolute(&p).unwrap_or(p)
+        })
+    }
+
+    /// The fully resolved configuration as TOML (data and `from` paths made absolute), for
+    /// `run.toml`.
     pub fn resolved_toml(&self) -> String {
         let mut c = self.config.clone();
         c.system.data = self.data_path();
+        if let Some(s) = c.stage.first_mut() {
+            s.from = self.from_path();
+        }
         toml::to_string(&c).expect("config serialises")
     }
 }
@@ -915,6 +999,10 @@ fn resolve_clay_source(i: &mut InteractionConfig, base_dir: &Path) -> Result<()>
             }],
         });
     }
+    i.source = Some(match &i.preset {
+        Some(name) => format!("preset {name}"),
+        None => origin.clone(),
+    });
     i.preset = None;
     i.parameters = None;
     i.upsilon = Some(f.upsilon);
@@ -992,6 +1080,7 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
     let mut p = Problems(Vec::new());
     let s = &c.system;
     match (&s.data, &s.lattice) {
+        (None, None) if c.stage.first().is_some_and(|s| s.from.is_some()) => {}
         (None, None) => p.push("system", "(neither)", "give `data` (a LAMMPS data file) or `[system.lattice]`"),
         (Some(_), Some(_)) => p.push("system", "(both)", "give either `data` or `[system.lattice]`, not both"),
         _ => {}
@@ -1068,8 +1157,17 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
                 v => p.push(format!("{base}.p_kpa"), format!("{v:?}"), "an isotropic stage needs p_kpa > 0"),
             },
             StageKind::Oedometer => {
-                if st.targets_kpa.is_empty() {
-                    p.push(format!("{base}.targets_kpa"), "[]", "an oedometer stage needs targets");
+                if st.targets_kpa.is_empty() && st.log_steps.is_empty() {
+                    p.push(format!("{base}.targets_kpa"), "[]", "an oedometer stage needs targets (targets_kpa or log_steps)");
+                }
+                for (k, seg) in st.log_steps.iter().enumerate() {
+                    let [a, b, n] = *seg;
+                    if !(a.is_finite() && b.is_finite() && a > 0.0 && b > 0.0 && a != b) {
+                        p.push(format!("{base}.log_steps[{k}]"), format!("{seg:?}"), "from and to must be > 0 kPa and differ");
+                    }
+                    if !(n.is_finite() && (1.0..=1000.0).contains(&n) && n.fract() == 0.0) {
+                        p.push(format!("{base}.log_steps[{k}][2]"), n, "per_decade must be a whole number in [1, 1000]");
+                    }
                 }
                 for (k, v) in st.targets_kpa.iter().enumerate() {
                     if !(v.is_finite() && *v > 0.0) {
@@ -1083,6 +1181,20 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
         }
         if st.window == 0 || st.max_steps < st.window {
             p.push(format!("{base}.window"), st.window, "must be ≥ 1 and ≤ max_steps");
+        }
+        if !(st.force_ratio.is_finite() && (0.0..1.0).contains(&st.force_ratio)) {
+            p.push(format!("{base}.force_ratio"), st.force_ratio, "must be in [0, 1) (0: off)");
+        }
+        if !(st.ke_ratio.is_finite() && (0.0..1.0).contains(&st.ke_ratio)) {
+            p.push(format!("{base}.ke_ratio"), st.ke_ratio, "must be in [0, 1) (0: off)");
+        }
+        if let Some(i) = st.inertial_number {
+            if !(i.is_finite() && i > 0.0 && i <= 1.0) {
+                p.push(format!("{base}.inertial_number"), i, "must be in (0, 1]");
+            }
+        }
+        if st.from.is_some() && st.kind != StageKind::Prepare {
+            p.push(format!("{base}.from"), "(given)", "only a prepare stage takes its sample from another run");
         }
         if st.friction.is_some() && c.interaction.kind != InteractionKind::Clay {
             p.push(format!("{base}.friction"), "(given)", "friction needs kind = \"clay\"");
@@ -1180,9 +1292,30 @@ mod tests {
     }
 
     #[test]
-    fn quickstart_example_is_the_builtin_default() {
+    fn builtin_default_is_the_small_compression_experiment() {
+        let c = LoadedConfig::builtin(&[]).unwrap().config;
+        let kinds: Vec<StageKind> = c.stage.iter().map(|s| s.kind).collect();
+        assert_eq!(kinds, vec![StageKind::Prepare, StageKind::Isotropic, StageKind::Oedometer]);
+        assert_eq!(c.stage[1].p_kpa, Some(0.1));
+        // μ = 1.0, h_f = 200 nm at the top level; the isotropic stage prepares without friction
+        let f = c.friction.as_ref().unwrap();
+        assert_eq!((f.mu, f.h_f), (1.0, 0.2));
+        assert_eq!(c.stage[1].friction.as_ref().map(|f| f.mu), Some(0.0));
+        assert!(c.stage[2].friction.is_none());
+        let raw: toml::Table = DEFAULT_CONFIG.parse().unwrap();
+        assert_eq!(raw["interaction"]["preset"].as_str(), Some("kaolinite-ph8"), "pH 8");
+        // an unload–reload loop through 200 (A), 10 (B) and 1000 (C) kPa
+        let t = c.stage[2].targets();
+        let a = t.iter().position(|&x| x == 200.0).unwrap();
+        assert!(t[a + 1] < 200.0 && t.contains(&10.0) && *t.last().unwrap() == 1000.0, "{t:?}");
+        let l = c.system.lattice.as_ref().unwrap();
+        assert!(l.n.iter().product::<usize>() < 1000, "a few hundred platelets");
+        // examples/default.toml is the same file, for sweeps and editing
+        let copy = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/default.toml");
+        assert_eq!(std::fs::read_to_string(copy).unwrap(), DEFAULT_CONFIG, "examples/default.toml differs from the built-in default");
+        // the engine's smoke run is kept as an example
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/quickstart.toml");
-        assert_eq!(LoadedConfig::from_file(&path, &[]).unwrap().config, LoadedConfig::builtin(&[]).unwrap().config);
+        assert!(LoadedConfig::from_file(&path, &[]).unwrap().config.stage.is_empty());
     }
 
     #[test]
@@ -1192,6 +1325,40 @@ mod tests {
         assert_eq!(c.config.integrator.rotation, Rotation::Richardson);
         let e = LoadedConfig::builtin(&["run.stepz=3".into()]).unwrap_err().to_string();
         assert!(e.contains("unknown field `stepz`"), "{e}");
+    }
+
+    #[test]
+    fn overrides_index_arrays_of_tables() {
+        let st = StageConfig {
+            kind: StageKind::Oedometer,
+            p_kpa: None,
+            targets_kpa: vec![0.1],
+            log_steps: vec![[0.1, 200.0, 10.0], [200.0, 10.0, 10.0], [10.0, 1000.0, 10.0]],
+            tolerance: 0.01,
+            window: 1,
+            max_steps: 1,
+            force_ratio: 0.0,
+            ke_ratio: 0.0,
+            inertial_number: None,
+            from: None,
+            friction: None,
+        };
+        let t = st.targets();
+        // 0.1 → 200: 3.30 decades at ≥ 10 per decade = 34 even steps; 200 → 10: 14; 10 → 1000: 20
+        assert_eq!(t.len(), 1 + 34 + 14 + 20);
+        assert_eq!((t[0], t[34], t[34 + 14], t[68]), (0.1, 200.0, 10.0, 1000.0));
+        assert_eq!(t[10], 0.1 * 10f64.powf(2000f64.log10() * 10.0 / 34.0));
+        assert!(t[35] < 200.0 && t[35] > 150.0, "the way down: {}", t[35]);
+        let mut t: toml::Table = "[[stage]]\nkind = \"prepare\"\n[[stage]]\nkind = \"isotropic\"\np_kpa = 0.1\n".parse().unwrap();
+        apply_override(&mut t, "stage[1].p_kpa=0.5").unwrap();
+        apply_override(&mut t, "stage[1].friction.mu=0.25").unwrap();
+        let st = t["stage"].as_array().unwrap();
+        assert_eq!(st[1]["p_kpa"].as_float(), Some(0.5));
+        assert_eq!(st[1]["friction"]["mu"].as_float(), Some(0.25));
+        let e = apply_override(&mut t, "stage[2].p_kpa=1").unwrap_err();
+        assert!(e.contains("index out of range (it has 2)"), "{e}");
+        let e = apply_override(&mut t, "stage[x].p_kpa=1").unwrap_err();
+        assert!(e.contains("the index must be a number"), "{e}");
     }
 
     #[test]

@@ -234,6 +234,9 @@ pub struct Simulation {
     pub servo: Option<crate::control::StressServo>,
     /// inertial number of the last box step
     pub inertial_number: f64,
+    /// Σ_k |F_k| of the interparticle forces (pair + friction) of the last evaluation, with
+    /// box control on (the numerator of the unbalanced-force ratio, SPEC §7.4); else 0
+    pub unbalanced: f64,
     /// traced particle (index) and its contact in the last force evaluation
     trace: Option<(usize, std::sync::Mutex<Option<TraceRecord>>)>,
 }
@@ -367,6 +370,20 @@ pub fn friction_from(f: Option<&crate::io::config::FrictionConfig>, config: &Con
 /// Build the initial system of a configuration (data file or lattice, then velocities).
 pub fn initial_system(lc: &LoadedConfig) -> Result<System> {
     let c = &lc.config;
+    if let Some(dir) = lc.from_path() {
+        // branch from the end state of another run (its clock restarts at 0)
+        let ck = checkpoint::read(&dir.join(files::CHECKPOINT))?;
+        if !run_complete(&dir)? {
+            return Err(Error::Protocol(format!(
+                "stage[0].from = {}: that run has not finished; finish it (claymd resume) before branching from it",
+                dir.display()
+            )));
+        }
+        let mut sys = ck.system;
+        sys.step = 0;
+        sys.time = 0.0;
+        return Ok(sys);
+    }
     let mut sys = if let Some(path) = lc.data_path() {
         lammps_data::read(&path)?
     } else {
@@ -447,6 +464,7 @@ impl Simulation {
             trace,
             servo,
             inertial_number: 0.0,
+            unbalanced: 0.0,
         })
     }
 
@@ -487,6 +505,9 @@ impl Simulation {
                 self.w_friction += self.last.friction.dissipated;
             }
             None => self.last = self.model.compute(&mut self.system, &self.nl, None),
+        }
+        if self.servo.is_some() {
+            self.unbalanced = analysis::norm_sum(&self.system.particles.f);
         }
         if let Some(th) = &self.thermostat {
             self.w_damping -= th.apply(&mut self.system, self.dt) * self.dt;
@@ -641,11 +662,8 @@ impl Simulation {
     /// positions affinely, and book the box work −Σ_a W_aa ε̇_a Δt (configurational virial).
     fn box_step(&mut self) -> Result<()> {
         let Some(servo) = &self.servo else { return Ok(()) };
-        let vol = self.system.domain.volume();
-        let (_, _, kin) = analysis::kinetic(&self.system);
         let w = self.last.virial;
-        let diag = DVec3::new((kin[0] + w[0]) / vol, (kin[4] + w[4]) / vol, (kin[8] + w[8]) / vol);
-        let s = servo.step(diag, self.dt);
+        let s = servo.step(self.stress_diag(), self.dt);
         self.strain_rate = s.strain_rate;
         self.inertial_number = s.inertial_number;
         if s.strain_rate == DVec3::ZERO {
@@ -657,6 +675,21 @@ impl Simulation {
         self.system.domain.deform(new_len, &mut x);
         self.system.particles.x = x;
         self.nl.check_box(&self.system.domain)
+    }
+
+    /// Diagonal of the stress tensor (kinetic + configurational, kPa) of the last force
+    /// evaluation: what the servo and the stage criteria read, without the rest of [`Thermo`].
+    pub fn stress_diag(&self) -> DVec3 {
+        let vol = self.system.domain.volume();
+        let (_, _, kin) = analysis::kinetic(&self.system);
+        let w = self.last.virial;
+        DVec3::new((kin[0] + w[0]) / vol, (kin[4] + w[4]) / vol, (kin[8] + w[8]) / vol)
+    }
+
+    /// Kinetic energy, translational + rotational (peculiar velocities; 1e-15 J).
+    pub fn kinetic_energy(&self) -> f64 {
+        let (kt, kr, _) = analysis::kinetic(&self.system);
+        kt + kr
     }
 
     /// Observables of the current step, with the energy ledger.
@@ -744,6 +777,21 @@ pub mod files {
     pub const CURVES: &str = "curves.csv";
 }
 
+/// Whether the run in `dir` has finished: its checkpoint is at the last step of `run.steps`,
+/// or past the last target of its stage schedule. A folder without a checkpoint is not.
+pub fn run_complete(dir: &Path) -> Result<bool> {
+    let path = dir.join(files::CHECKPOINT);
+    if !path.exists() {
+        return Ok(false);
+    }
+    let ck = checkpoint::read(&path)?;
+    let lc = LoadedConfig::from_str(&ck.config_toml, &path.display().to_string(), dir, "check", &[])?;
+    Ok(match &ck.stage {
+        Some(st) if !lc.config.stage.is_empty() => st.target >= flatten_targets(&lc.config).len(),
+        _ => ck.system.step >= lc.config.run.steps,
+    })
+}
+
 /// A run attached to its output folder.
 pub struct Driver {
     /// the simulation
@@ -757,6 +805,8 @@ pub struct Driver {
     /// last step of the run
     pub total_steps: u64,
     stages: Option<Stages>,
+    /// the last step closed a stage (a dump frame is due)
+    stage_ended: bool,
 }
 
 /// One target of a schedule.
@@ -768,6 +818,8 @@ struct Target {
     tolerance: f64,
     window: u64,
     max_steps: u64,
+    force_ratio: f64,
+    ke_ratio: f64,
 }
 
 /// Progress through the schedule (part of the checkpoint).
@@ -777,8 +829,42 @@ pub struct StageState {
     pub target: usize,
     /// steps spent on it
     pub steps: u64,
-    /// the controlled stress over the last `window` steps
-    pub window: Vec<f64>,
+    /// per step of the last `window`: (controlled stress, Σ|F_k|, Σ|F_ij|, kinetic energy,
+    /// |pair energy|)
+    pub window: std::collections::VecDeque<[f64; 5]>,
+}
+
+/// Window means of the equilibrium criteria (SPEC §7.4).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Equilibrium {
+    /// mean controlled stress (kPa)
+    pub stress: f64,
+    /// mean Σ_k|F_k| / mean Σ_pairs|F_ij|
+    pub force_ratio: f64,
+    /// mean kinetic energy / mean |pair energy|
+    pub ke_ratio: f64,
+}
+
+impl StageState {
+    fn means(&self) -> Equilibrium {
+        let n = self.window.len().max(1) as f64;
+        let mut m = [0.0; 5];
+        for w in &self.window {
+            for k in 0..5 {
+                m[k] += w[k];
+            }
+        }
+        let ratio = |a: f64, b: f64| {
+            if b > 0.0 {
+                a / b
+            } else if a > 0.0 {
+                f64::INFINITY
+            } else {
+                0.0
+            }
+        };
+        Equilibrium { stress: m[0] / n, force_ratio: ratio(m[1], m[2]), ke_ratio: ratio(m[3], m[4]) }
+    }
 }
 
 struct Stages {
@@ -822,6 +908,9 @@ pub const CURVE_COLUMNS: &[&str] = &[
     "phi_1",
     "phi_2",
     "phi_3",
+    "sigma_window_kpa",
+    "force_ratio",
+    "ke_ratio",
 ];
 
 fn flatten_targets(c: &Config) -> Vec<Target> {
@@ -832,10 +921,19 @@ fn flatten_targets(c: &Config) -> Vec<Target> {
         let (mode, list) = match st.kind {
             StageKind::Prepare => continue,
             StageKind::Isotropic => (ControlMode::Isotropic, vec![st.p_kpa.expect("validated")]),
-            StageKind::Oedometer => (ControlMode::Oedometer, st.targets_kpa.clone()),
+            StageKind::Oedometer => (ControlMode::Oedometer, st.targets()),
         };
         for t in list {
-            out.push(Target { stage: n, mode, target: t, tolerance: st.tolerance, window: st.window, max_steps: st.max_steps });
+            out.push(Target {
+                stage: n,
+                mode,
+                target: t,
+                tolerance: st.tolerance,
+                window: st.window,
+                max_steps: st.max_steps,
+                force_ratio: st.force_ratio,
+                ke_ratio: st.ke_ratio,
+            });
         }
     }
     out
@@ -852,7 +950,7 @@ impl Stages {
         Ok(Stages { targets: flatten_targets(c), state, curves: f, curves_path: path })
     }
 
-    fn row(&mut self, t: &Thermo, tg: &Target, converged: bool) -> Result<()> {
+    fn row(&mut self, t: &Thermo, tg: &Target, converged: bool, eq: &Equilibrium) -> Result<()> {
         use std::io::Write;
         let p = &t.pressure;
         let (sv, sh) = (p.zz, 0.5 * (p.xx + p.yy));
@@ -881,12 +979,27 @@ impl Stages {
             crate::io::fmt_f64(v, &mut l);
         }
         l.push_str(&format!(",{},{}", self.state.steps, u8::from(converged)));
-        for v in
-            [p.xx, p.yy, p.zz, p.xy, p.xz, p.yz, t.fabric.xy, t.fabric.xz, t.fabric.yz, t.fabric_eig[0], t.fabric_eig[1], t.fabric_eig[2]]
-        {
+        for v in [
+            p.xx,
+            p.yy,
+            p.zz,
+            p.xy,
+            p.xz,
+            p.yz,
+            t.fabric.xy,
+            t.fabric.xz,
+            t.fabric.yz,
+            t.fabric_eig[0],
+            t.fabric_eig[1],
+            t.fabric_eig[2],
+            eq.stress,
+            eq.force_ratio,
+            eq.ke_ratio,
+        ] {
             l.push(',');
             crate::io::fmt_f64(v, &mut l);
         }
+        l.push_str(&format!(",{}", t.step));
         l.push('\n');
         self.curves.write_all(l.as_bytes()).map_err(|e| Error::io(&self.curves_path, e))
     }
@@ -971,6 +1084,7 @@ impl Driver {
             dump: DumpWriter::open(&out_dir.join(files::DUMP), &lc.config.output.dump.columns)?,
             trace,
             stages,
+            stage_ended: false,
             sim,
             total_steps: lc.config.run.steps,
             config: lc.config.clone(),
@@ -1025,6 +1139,7 @@ impl Driver {
             dump: DumpWriter::open(&out_dir.join(files::DUMP), &lc.config.output.dump.columns)?,
             trace,
             stages,
+            stage_ended: false,
             sim,
             total_steps,
             config: lc.config,
@@ -1041,11 +1156,14 @@ impl Driver {
     fn apply_target(&mut self) -> Result<()> {
         let Some(st) = &self.stages else { return Ok(()) };
         let Some(tg) = st.targets.get(st.state.target).cloned() else { return Ok(()) };
+        let stage = &self.config.stage[tg.stage];
         if let Some(servo) = &mut self.sim.servo {
             servo.mode = tg.mode;
             servo.target = tg.target;
+            if let Some(c) = &self.config.control {
+                servo.inertial_number = stage.inertial_number.unwrap_or(c.inertial_number);
+            }
         }
-        let stage = &self.config.stage[tg.stage];
         let f = friction_from(stage.friction.as_ref().or(self.config.friction.as_ref()), &self.config, &self.sim.system.species)?;
         if f != self.sim.friction {
             self.sim.set_friction(f);
@@ -1062,21 +1180,25 @@ impl Driver {
     fn stage_step(&mut self) -> Result<bool> {
         let Some(st) = &mut self.stages else { return Ok(false) };
         let Some(tg) = st.targets.get(st.state.target).cloned() else { return Ok(true) };
-        let t = self.sim.thermo();
-        let diag = DVec3::new(t.pressure.xx, t.pressure.yy, t.pressure.zz);
-        let sigma = self.sim.servo.as_ref().map_or(0.0, |s| s.measured(diag));
+        let sim = &self.sim;
+        let sigma = sim.servo.as_ref().map_or(0.0, |s| s.measured(sim.stress_diag()));
         st.state.steps += 1;
-        st.state.window.push(sigma);
+        st.state.window.push_back([sigma, sim.unbalanced, sim.last.force_sum, sim.kinetic_energy(), sim.last.energy.abs()]);
         if st.state.window.len() as u64 > tg.window {
-            st.state.window.remove(0);
+            st.state.window.pop_front();
         }
         let full = st.state.window.len() as u64 == tg.window;
-        let mean = st.state.window.iter().sum::<f64>() / st.state.window.len() as f64;
-        let converged = full && (mean - tg.target).abs() <= tg.tolerance * tg.target;
+        let eq = st.state.means();
+        let converged = full
+            && (eq.stress - tg.target).abs() <= tg.tolerance * tg.target
+            && (tg.force_ratio == 0.0 || eq.force_ratio <= tg.force_ratio)
+            && (tg.ke_ratio == 0.0 || eq.ke_ratio <= tg.ke_ratio);
         if converged || st.state.steps >= tg.max_steps {
-            st.row(&t, &tg, converged)?;
-            st.state = StageState { target: st.state.target + 1, steps: 0, window: Vec::new() };
+            let t = self.sim.thermo();
+            st.row(&t, &tg, converged, &eq)?;
+            st.state = StageState { target: st.state.target + 1, steps: 0, window: Default::default() };
             let done = st.state.target >= st.targets.len();
+            self.stage_ended = done || st.targets[st.state.target].stage != tg.stage;
             if !done {
                 self.apply_target()?;
             }
@@ -1141,7 +1263,8 @@ impl Driver {
             if s % out.thermo_every == 0 || s == self.total_steps {
                 self.thermo.write(&self.sim.thermo(), self.sim.nl.builds)?;
             }
-            if out.dump.every > 0 && s % out.dump.every == 0 {
+            // a frame at the end of each stage (for its picture) and every `dump.every` steps
+            if out.dump.every > 0 && (s % out.dump.every == 0 || std::mem::take(&mut self.stage_ended)) {
                 self.dump.write_frame(&self.sim.system)?;
             }
             if let Some(t) = &mut self.trace {

@@ -1,0 +1,245 @@
+//! Figures of compression runs from `curves.csv` (the paper's Figs. 3–6 and 8–10):
+//! e–log σ'_v, K0–σ'_v, Φ_zz–log σ'_v, and for unload–reload paths e–log σ'_v with the points
+//! A (start of unloading), B (end of unloading) and C (end of reloading) marked.
+//! `claymd plot DIR...` overlays several runs, labelled by the parameters in which their
+//! `run.toml` files differ.
+
+use crate::plot::{init_font, PALETTE};
+use claymd::analysis::curves::{self, CurveRow};
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Arguments of `claymd plot`.
+#[derive(clap::Args)]
+pub struct PlotArgs {
+    /// run output folders (each with curves.csv and run.toml)
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// folder for the PNGs (default: the run's folder for one run, ./plots for several)
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+}
+
+/// One run's curve for a figure.
+pub struct RunCurve {
+    /// legend label
+    pub label: String,
+    /// its rows
+    pub rows: Vec<CurveRow>,
+}
+
+/// File names of the figures.
+pub const FIGURES: [&str; 4] = ["e_log_sigma_v.png", "k0_sigma_v.png", "phi_zz_log_sigma_v.png", "unload_reload.png"];
+
+struct Panel<'a> {
+    title: &'a str,
+    y_label: &'a str,
+    y: fn(&CurveRow) -> f64,
+    marks: bool,
+}
+
+fn chart(path: &Path, p: &Panel<'_>, runs: &[RunCurve]) -> Result<(), String> {
+    init_font();
+    let pts = |r: &RunCurve| -> Vec<(f64, f64, bool)> {
+        r.rows.iter().filter(|c| c.sigma_v > 0.0 && (p.y)(c).is_finite()).map(|c| (c.sigma_v, (p.y)(c), c.converged)).collect()
+    };
+    let all: Vec<(f64, f64, bool)> = runs.iter().flat_map(pts).collect();
+    if all.is_empty() {
+        return Err("no rows with σ'_v > 0 to plot".into());
+    }
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for &(x, y, _) in &all {
+        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+    }
+    let (x0, x1) = (10f64.powf(x0.log10().floor()), 10f64.powf(x1.log10().ceil().max(x0.log10().floor() + 1.0)));
+    let pad = 0.08 * (y1 - y0).max(1e-3);
+    let tmp = path.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, (1000, 700)).into_drawing_area();
+        root.fill(&WHITE).map_err(|x| x.to_string())?;
+        let mut ch = ChartBuilder::on(&root)
+            .caption(p.title, ("sans-serif", 22))
+            .margin(14)
+            .x_label_area_size(48)
+            .y_label_area_size(70)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0 - pad)..(y1 + pad))
+            .map_err(|x| x.to_string())?;
+        ch.configure_mesh()
+            .x_desc("vertical effective stress σ'v (kPa, log scale)")
+            .y_desc(p.y_label)
+            .x_label_formatter(&|x| format!("{x}"))
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .draw()
+            .map_err(|x| x.to_string())?;
+        for (k, r) in runs.iter().enumerate() {
+            let color = PALETTE[k % PALETTE.len()];
+            let pts = pts(r);
+            ch.draw_series(LineSeries::new(pts.iter().map(|&(x, y, _)| (x, y)), color.stroke_width(2)))
+                .map_err(|x| x.to_string())?
+                .label(&r.label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            // converged targets filled, targets stopped at the step budget hollow
+            ch.draw_series(pts.iter().map(|&(x, y, ok)| {
+                let style = if ok { color.filled() } else { color.stroke_width(2) };
+                Circle::new((x, y), 4, style)
+            }))
+            .map_err(|x| x.to_string())?;
+            if p.marks {
+                let b = curves::branches(&r.rows);
+                for (name, idx) in [("A", b.a()), ("B", b.b()), ("C", b.c())] {
+                    if let Some(i) = idx {
+                        let c = &r.rows[i];
+                        let at = (c.sigma_v, (p.y)(c));
+                        ch.draw_series([Cross::new(at, 8, BLACK.stroke_width(2))]).map_err(|x| x.to_string())?;
+                        ch.draw_series([Text::new(name.to_string(), at, ("sans-serif", 20).into_font())]).map_err(|x| x.to_string())?;
+                    }
+                }
+            }
+        }
+        ch.configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|x| x.to_string())?;
+        root.present().map_err(|x| x.to_string())?;
+    }
+    std::fs::rename(&tmp, path).map_err(|x| x.to_string())
+}
+
+/// Write the figures of `runs` into `out`; returns the files written.
+pub fn figures(out: &Path, runs: &[RunCurve]) -> Result<Vec<PathBuf>, String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let panels = [
+        Panel { title: "Compression curve", y_label: "void ratio e", y: |c| c.e, marks: false },
+        Panel { title: "Coefficient of earth pressure at rest", y_label: "K0 = σ'h / σ'v", y: |c| c.k0, marks: false },
+        Panel { title: "Fabric", y_label: "fabric tensor Φzz", y: |c| c.phi_zz, marks: false },
+        Panel {
+            title: "Unload–reload (A: start of unloading, B: end of unloading, C: end of reloading)",
+            y_label: "void ratio e",
+            y: |c| c.e,
+            marks: true,
+        },
+    ];
+    let has_loop = runs.iter().any(|r| curves::branches(&r.rows).b().is_some());
+    let mut written = Vec::new();
+    for (p, name) in panels.iter().zip(FIGURES) {
+        if p.marks && !has_loop {
+            continue;
+        }
+        let path = out.join(name);
+        chart(&path, p, runs)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// Flatten a TOML value into dotted keys (arrays of tables as `stage[2].friction.mu`).
+fn flatten(prefix: &str, v: &toml::Value, out: &mut Vec<(String, String)>) {
+    match v {
+        toml::Value::Table(t) => {
+            for (k, x) in t {
+                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                flatten(&key, x, out);
+            }
+        }
+        toml::Value::Array(a) if a.iter().all(|x| x.is_table()) && !a.is_empty() => {
+            for (k, x) in a.iter().enumerate() {
+                flatten(&format!("{prefix}[{k}]"), x, out);
+            }
+        }
+        other => out.push((prefix.to_string(), other.to_string())),
+    }
+}
+
+/// Legend labels: the parameters in which the runs' `run.toml` differ (paths and output
+/// settings left out), else the folder names.
+pub fn labels(dirs: &[PathBuf]) -> Vec<String> {
+    let name = |d: &Path| d.file_name().map_or_else(|| d.display().to_string(), |s| s.to_string_lossy().into_owned());
+    let flat: Vec<Option<std::collections::BTreeMap<String, String>>> = dirs
+        .iter()
+        .map(|d| {
+            let text = std::fs::read_to_string(d.join("run.toml")).ok()?;
+            let v: toml::Value = text.parse::<toml::Table>().ok()?.into();
+            let mut out = Vec::new();
+            flatten("", &v, &mut out);
+            Some(out.into_iter().collect())
+        })
+        .collect();
+    if dirs.len() < 2 || flat.iter().any(Option::is_none) {
+        return dirs.iter().map(|d| name(d)).collect();
+    }
+    let flat: Vec<_> = flat.into_iter().flatten().collect();
+    let mut keys: Vec<&String> = flat.iter().flat_map(|m| m.keys()).collect();
+    keys.sort();
+    keys.dedup();
+    // the clay tables are summarised by `interaction.source` (the preset or file they came from)
+    let skip = |k: &str| {
+        k.starts_with("output")
+            || k.ends_with(".from")
+            || k == "system.data"
+            || k.starts_with("run.")
+            || k.starts_with("interaction.domain_pair")
+            || k.starts_with("interaction.wells")
+    };
+    let differing: Vec<&String> =
+        keys.into_iter().filter(|k| !skip(k)).filter(|k| flat.iter().any(|m| m.get(*k) != flat[0].get(*k))).collect();
+    if differing.is_empty() {
+        return dirs.iter().map(|d| name(d)).collect();
+    }
+    flat.iter()
+        .map(|m| {
+            differing
+                .iter()
+                .take(4)
+                .map(|k| format!("{} = {}", short(k), m.get(*k).map_or("–", |s| s.as_str())))
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
+        .collect()
+}
+
+/// The last two components of a dotted key (`stage[2].friction.mu` → `friction.mu`).
+fn short(k: &str) -> String {
+    let parts: Vec<&str> = k.split('.').collect();
+    parts[parts.len().saturating_sub(2)..].join(".")
+}
+
+/// Read the runs of `dirs` for plotting.
+pub fn load(dirs: &[PathBuf]) -> Result<Vec<RunCurve>, String> {
+    let labels = labels(dirs);
+    dirs.iter()
+        .zip(labels)
+        .map(|(d, label)| {
+            let rows = curves::read(&d.join("curves.csv")).map_err(|e| e.to_string())?;
+            Ok(RunCurve { label, rows })
+        })
+        .collect()
+}
+
+/// `claymd plot DIR...`.
+pub fn run(args: PlotArgs) -> Result<ExitCode, claymd::Error> {
+    let out = args.output.clone().unwrap_or_else(|| if args.dirs.len() == 1 { args.dirs[0].clone() } else { PathBuf::from("plots") });
+    let runs = match load(&args.dirs) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::FAILURE);
+        }
+    };
+    match figures(&out, &runs) {
+        Ok(files) => {
+            for f in files {
+                println!("{}", f.display());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            Ok(ExitCode::FAILURE)
+        }
+    }
+}
