@@ -68,7 +68,7 @@ fn chart(path: &Path, p: &Panel<'_>, runs: &[RunCurve]) -> Result<(), String> {
         ch.configure_mesh()
             .x_desc("vertical effective stress σ'v (kPa, log scale)")
             .y_desc(p.y_label)
-            .x_label_formatter(&|x| format!("{x}"))
+            .x_label_formatter(&|x| short_number(*x))
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 16))
             .draw()
@@ -108,6 +108,12 @@ fn chart(path: &Path, p: &Panel<'_>, runs: &[RunCurve]) -> Result<(), String> {
         root.present().map_err(|x| x.to_string())?;
     }
     std::fs::rename(&tmp, path).map_err(|x| x.to_string())
+}
+
+/// A tick label with two significant digits (0.00003, 0.5, 20, 1000).
+fn short_number(x: f64) -> String {
+    let r: f64 = format!("{x:.1e}").parse().unwrap_or(x);
+    format!("{r}")
 }
 
 /// Write the figures of `runs` into `out`; returns the files written.

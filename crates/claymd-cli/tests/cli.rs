@@ -68,6 +68,7 @@ fn default_run_is_a_compression_experiment_with_curves_figures_and_pictures() {
     assert!(rows.iter().all(|r| r.e.is_finite() && r.k0.is_finite() && r.sigma_v.is_finite()));
     let b = claymd::analysis::curves::branches(&rows);
     assert_eq!((b.a(), b.b(), b.c()), (Some(4), Some(6), Some(9)), "A = 200 kPa, B = 10 kPa, C = 1000 kPa");
+    assert!(rows.windows(2).all(|w| w[1].step > w[0].step) && rows[0].step > 0, "rows carry their step");
     // a frame at the end of each stage, for its picture
     let dump = std::fs::read_to_string(out.join("dump.lammpstrj")).unwrap();
     for r in [&rows[0], &rows[9]] {

@@ -144,6 +144,7 @@ fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
     }
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 3, "one row per target: {curves}");
+    assert!(rows.iter().all(|r| r.len() == header.len()), "every row has a value per column");
     let col = |r: &Vec<&str>, n: &str| r[header.iter().position(|h| *h == n).unwrap()].parse::<f64>().unwrap();
     assert_eq!(rows.iter().map(|r| col(r, "target_kpa")).collect::<Vec<_>>(), vec![0.047, 0.14, 0.3]);
     for (r, budget) in rows.iter().zip([3000.0, 1500.0, 1500.0]) {
@@ -151,14 +152,24 @@ fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
         let conv = col(r, "converged");
         assert!(steps <= budget && (conv == 0.0 || conv == 1.0));
         if conv == 1.0 {
-            // converged: the stress at the end of the window is near the target (the criterion is
-            // on the window average)
+            // converged: a full window, and the reported stress (p' for the isotropic stage,
+            // σ'v for the oedometer) within 1 % of the target
             assert!(steps >= 200.0);
+            let (t, m) = (col(r, "target_kpa"), if col(r, "stage") == 2.0 { col(r, "p_kpa") } else { col(r, "sigma_v_kpa") });
+            assert!((m - t).abs() <= 0.01 * t, "converged at {m} kPa for a target of {t}");
         } else {
             assert_eq!(steps, budget, "not converged only at the budget");
         }
         let k0 = col(r, "k0");
         assert!((k0 - col(r, "sigma_h_kpa") / col(r, "sigma_v_kpa")).abs() <= 1e-12 * k0.abs());
+        let (ff, ef, ee) = (col(r, "ff"), col(r, "ef"), col(r, "ee"));
+        let shares = col(r, "ff_share") + col(r, "ef_share") + col(r, "ee_share");
+        if ff + ef + ee > 0.0 {
+            assert!((col(r, "ef_share") - ef / (ff + ef + ee)).abs() < 1e-12);
+            assert!((shares - 1.0).abs() < 1e-12);
+        } else {
+            assert_eq!(shares, 0.0, "no associations, no shares");
+        }
     }
     assert!(col(&rows[2], "w_friction") > 0.0, "the oedometer stage switched friction on");
     // targets near the sample's stress converge; 0.3 kPa needs more strain than 1500 steps give

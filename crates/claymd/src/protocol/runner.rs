@@ -372,6 +372,9 @@ pub fn initial_system(lc: &LoadedConfig) -> Result<System> {
     let c = &lc.config;
     if let Some(dir) = lc.from_path() {
         // branch from the end state of another run (its clock restarts at 0)
+        if !dir.join(files::CHECKPOINT).is_file() {
+            return Err(Error::Protocol(format!("stage[0].from = {}: no run there (no {})", dir.display(), files::CHECKPOINT)));
+        }
         let ck = checkpoint::read(&dir.join(files::CHECKPOINT))?;
         if !run_complete(&dir)? {
             return Err(Error::Protocol(format!(
@@ -911,6 +914,10 @@ pub const CURVE_COLUMNS: &[&str] = &[
     "sigma_window_kpa",
     "force_ratio",
     "ke_ratio",
+    "step",
+    "ff_share",
+    "ef_share",
+    "ee_share",
 ];
 
 fn flatten_targets(c: &Config) -> Vec<Target> {
@@ -1000,6 +1007,12 @@ impl Stages {
             crate::io::fmt_f64(v, &mut l);
         }
         l.push_str(&format!(",{}", t.step));
+        // association shares ff/(ff + ef + ee), …: flocculated (edge–face) vs dispersed (face–face)
+        let total = t.assoc[0] + t.assoc[1] + t.assoc[2];
+        for a in t.assoc {
+            l.push(',');
+            crate::io::fmt_f64(if total > 0.0 { a / total } else { 0.0 }, &mut l);
+        }
         l.push('\n');
         self.curves.write_all(l.as_bytes()).map_err(|e| Error::io(&self.curves_path, e))
     }
@@ -1189,8 +1202,10 @@ impl Driver {
         }
         let full = st.state.window.len() as u64 == tg.window;
         let eq = st.state.means();
+        // the window mean and the final value (the one curves.csv reports) both within tolerance
         let converged = full
             && (eq.stress - tg.target).abs() <= tg.tolerance * tg.target
+            && (sigma - tg.target).abs() <= tg.tolerance * tg.target
             && (tg.force_ratio == 0.0 || eq.force_ratio <= tg.force_ratio)
             && (tg.ke_ratio == 0.0 || eq.ke_ratio <= tg.ke_ratio);
         if converged || st.state.steps >= tg.max_steps {
