@@ -163,6 +163,8 @@ fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
         let k0 = col(r, "k0");
         assert!((k0 - col(r, "sigma_h_kpa") / col(r, "sigma_v_kpa")).abs() <= 1e-12 * k0.abs());
         let (ff, ef, ee) = (col(r, "ff"), col(r, "ef"), col(r, "ee"));
+        let ov = col(r, "overlap_max_nm");
+        assert!((0.0..20.0).contains(&ov), "overlaps stay within the core: {ov} nm");
         let shares = col(r, "ff_share") + col(r, "ef_share") + col(r, "ee_share");
         if ff + ef + ee > 0.0 {
             assert!((col(r, "ef_share") - ef / (ff + ef + ee)).abs() < 1e-12);

@@ -44,6 +44,8 @@ pub struct Thermo {
     /// association weights summed over pairs with gap ≤ h_assoc: face–face, edge–face,
     /// edge–edge (ff + ef + ee = number of associated pairs)
     pub assoc: [f64; 3],
+    /// largest surface overlap max(−h, 0) over interacting pairs (µm)
+    pub max_overlap: f64,
     /// coordination 2 (ff + ef + ee) / N
     pub coordination: f64,
     /// friction contacts (pairs with h ≤ h_f)
@@ -149,6 +151,7 @@ pub fn measure(sys: &System, sums: &PairSums) -> Thermo {
         fabric_eig: eig,
         pairs: sums.interacting,
         assoc: sums.assoc,
+        max_overlap: sums.max_overlap,
         coordination: 2.0 * (sums.assoc[0] + sums.assoc[1] + sums.assoc[2]) / sys.len().max(1) as f64,
         contacts: sums.friction.contacts,
         sliding_fraction: if sums.friction.contacts > 0 { sums.friction.sliding as f64 / sums.friction.contacts as f64 } else { 0.0 },

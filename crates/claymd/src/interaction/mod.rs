@@ -82,6 +82,8 @@ pub struct PairSums {
     pub assoc: [f64; 3],
     /// Σ_pairs |F_ij|, the denominator of the unbalanced-force ratio (SPEC §7.4)
     pub force_sum: f64,
+    /// largest overlap max(−h, 0) over pairs with a contact geometry (µm)
+    pub max_overlap: f64,
     /// friction totals
     pub friction: friction::FrictionSums,
 }
@@ -95,6 +97,7 @@ impl std::ops::Add for PairSums {
         }
         self.interacting += o.interacting;
         self.force_sum += o.force_sum;
+        self.max_overlap = self.max_overlap.max(o.max_overlap);
         for k in 0..3 {
             self.assoc[k] += o.assoc[k];
         }
@@ -255,6 +258,9 @@ fn first_pass<I: PairInteraction>(
                     }
                     sums.interacting += 1;
                     sums.force_sum += t.force_i.length();
+                    if let Some(c) = &t.contact {
+                        sums.max_overlap = sums.max_overlap.max(-c.h);
+                    }
                     for a in 0..3 {
                         sums.assoc[a] += t.assoc[a];
                     }

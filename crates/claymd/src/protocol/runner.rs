@@ -918,6 +918,7 @@ pub const CURVE_COLUMNS: &[&str] = &[
     "ff_share",
     "ef_share",
     "ee_share",
+    "overlap_max_nm",
 ];
 
 fn flatten_targets(c: &Config) -> Vec<Target> {
@@ -1013,6 +1014,8 @@ impl Stages {
             l.push(',');
             crate::io::fmt_f64(if total > 0.0 { a / total } else { 0.0 }, &mut l);
         }
+        l.push(',');
+        crate::io::fmt_f64(t.max_overlap * 1e3, &mut l);
         l.push('\n');
         self.curves.write_all(l.as_bytes()).map_err(|e| Error::io(&self.curves_path, e))
     }
