@@ -683,16 +683,16 @@ impl Simulation {
     /// Diagonal of the stress tensor (kinetic + configurational, kPa) of the last force
     /// evaluation: what the servo and the stage criteria read, without the rest of [`Thermo`].
     pub fn stress_diag(&self) -> DVec3 {
-        let vol = self.system.domain.volume();
-        let (_, _, kin) = analysis::kinetic(&self.system);
-        let w = self.last.virial;
-        DVec3::new((kin[0] + w[0]) / vol, (kin[4] + w[4]) / vol, (kin[8] + w[8]) / vol)
+        self.stress_diag_and_kinetic().0
     }
 
-    /// Kinetic energy, translational + rotational (peculiar velocities; 1e-15 J).
-    pub fn kinetic_energy(&self) -> f64 {
-        let (kt, kr, _) = analysis::kinetic(&self.system);
-        kt + kr
+    /// The stress diagonal and the kinetic energy, translational + rotational (peculiar
+    /// velocities; 1e-15 J), from one pass over the particles.
+    pub fn stress_diag_and_kinetic(&self) -> (DVec3, f64) {
+        let vol = self.system.domain.volume();
+        let (kt, kr, kin) = analysis::kinetic(&self.system);
+        let w = self.last.virial;
+        (DVec3::new((kin[0] + w[0]) / vol, (kin[4] + w[4]) / vol, (kin[8] + w[8]) / vol), kt + kr)
     }
 
     /// Observables of the current step, with the energy ledger.
@@ -1197,9 +1197,10 @@ impl Driver {
         let Some(st) = &mut self.stages else { return Ok(false) };
         let Some(tg) = st.targets.get(st.state.target).cloned() else { return Ok(true) };
         let sim = &self.sim;
-        let sigma = sim.servo.as_ref().map_or(0.0, |s| s.measured(sim.stress_diag()));
+        let (diag, ke) = sim.stress_diag_and_kinetic();
+        let sigma = sim.servo.as_ref().map_or(0.0, |s| s.measured(diag));
         st.state.steps += 1;
-        st.state.window.push_back([sigma, sim.unbalanced, sim.last.force_sum, sim.kinetic_energy(), sim.last.energy.abs()]);
+        st.state.window.push_back([sigma, sim.unbalanced, sim.last.force_sum, ke, sim.last.energy.abs()]);
         if st.state.window.len() as u64 > tg.window {
             st.state.window.pop_front();
         }
