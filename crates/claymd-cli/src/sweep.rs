@@ -11,6 +11,7 @@
 use crate::curves_plot;
 use claymd::analysis::curves;
 use claymd::io::config::LoadedConfig;
+use claymd::io::write_atomic;
 use claymd::protocol::runner::run_complete;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -138,12 +139,6 @@ fn fnv(s: &str) -> u64 {
 struct Job {
     dir: PathBuf,
     config: PathBuf,
-}
-
-fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
-    let tmp = PathBuf::from(format!("{}.tmp", path.display()));
-    std::fs::write(&tmp, text).map_err(|e| format!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// Split a run's resolved configuration into a shared preparation (the first `shared`
@@ -330,7 +325,7 @@ fn summary(out: &Path, runs: &[Run], dirs: &[PathBuf]) -> Result<PathBuf, String
         }
     }
     let path = out.join("summary.csv");
-    write_atomic(&path, &w)?;
+    write_atomic(&path, w.as_bytes()).map_err(|e| e.to_string())?;
     Ok(path)
 }
 
@@ -375,9 +370,9 @@ pub fn run(args: SweepArgs) -> Result<ExitCode, claymd::Error> {
             let prep_dir = out.join(format!("prepared-{:016x}", fnv(&probe)));
             let (prep, branch) = split(&resolved, sf.shared_stages, &prep_dir).expect("checked above");
             preps.entry(probe).or_insert((prep_dir, prep));
-            write_atomic(&cfg, &branch).map_err(claymd::Error::Protocol)?;
+            write_atomic(&cfg, branch.as_bytes())?;
         } else {
-            write_atomic(&cfg, &resolved).map_err(claymd::Error::Protocol)?;
+            write_atomic(&cfg, resolved.as_bytes())?;
         }
         jobs.push(Job { dir: dir.clone(), config: cfg });
         dirs.push(dir);
@@ -385,7 +380,7 @@ pub fn run(args: SweepArgs) -> Result<ExitCode, claymd::Error> {
     let mut prep_jobs = Vec::new();
     for (dir, text) in preps.values() {
         let cfg = PathBuf::from(format!("{}.toml", dir.display()));
-        write_atomic(&cfg, text).map_err(claymd::Error::Protocol)?;
+        write_atomic(&cfg, text.as_bytes())?;
         prep_jobs.push(Job { dir: dir.clone(), config: cfg });
     }
     eprintln!("sweep {}: {} run(s), {} shared preparation(s) → {}", args.file.display(), runs.len(), prep_jobs.len(), out.display());
