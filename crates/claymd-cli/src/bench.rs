@@ -2,7 +2,7 @@
 //! clay column sample.
 
 use claymd::bench::{clay_dense, gb_disc};
-use claymd::protocol::runner::Simulation;
+use claymd::protocol::Simulation;
 use std::process::ExitCode;
 
 /// Arguments of `claymd bench`.
@@ -47,7 +47,7 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, claymd::Error> {
         for &n in &a.sizes {
             let sim = gb_disc(n)?;
             let p = dir.join(format!("gb_disc_{}.data", n * n * n));
-            claymd::io::write_atomic(&p, claymd::io::lammps_data::write(&sim.system, "claymd Gay-Berne disc benchmark").as_bytes())?;
+            claymd::io::write_atomic(&p, claymd::io::lammps_data::write(sim.system(), "claymd Gay-Berne disc benchmark").as_bytes())?;
             eprintln!("wrote {}", p.display());
         }
         return Ok(ExitCode::SUCCESS);
@@ -81,14 +81,14 @@ fn measure(
         for _ in 0..20 {
             sim.step()?;
         }
-        let builds0 = sim.nl.builds;
+        let builds0 = sim.neighbor_list().builds;
         // pairs inside the centre cut-off (screened) at the start of the timed steps
-        let rc2 = sim.model.cutoff().powi(2);
-        let p = &sim.system.particles;
-        let screened = (0..sim.nl.pairs())
+        let rc2 = sim.model().cutoff().powi(2);
+        let p = &sim.system().particles;
+        let screened = (0..sim.neighbor_list().pairs())
             .filter(|&k| {
-                let (i, j) = (sim.nl.first[k] as usize, sim.nl.partner[k] as usize);
-                sim.system.domain.minimum_image(p.x[j] - p.x[i]).length_squared() < rc2
+                let (i, j) = (sim.neighbor_list().first[k] as usize, sim.neighbor_list().partner[k] as usize);
+                sim.system().domain.minimum_image(p.x[j] - p.x[i]).length_squared() < rc2
             })
             .count();
         let t0 = std::time::Instant::now();
@@ -96,14 +96,14 @@ fn measure(
             sim.step()?;
         }
         let wall = t0.elapsed().as_secs_f64();
-        let n = sim.system.len() as f64;
+        let n = sim.system().len() as f64;
         Ok((
-            sim.system.len(),
+            sim.system().len(),
             wall,
-            sim.last.interacting as f64 / n,
+            sim.last().interacting as f64 / n,
             screened as f64 / n,
-            sim.nl.pairs() as f64 / n,
-            sim.nl.builds - builds0,
+            sim.neighbor_list().pairs() as f64 / n,
+            sim.neighbor_list().builds - builds0,
         ))
     })?;
     let rate = (np as f64 * a.steps as f64) / wall;

@@ -221,7 +221,7 @@ pub fn load(dirs: &[PathBuf]) -> Result<Vec<RunCurve>, String> {
     dirs.iter()
         .zip(labels)
         .map(|(d, label)| {
-            let rows = curves::read(&d.join("curves.csv")).map_err(|e| e.to_string())?;
+            let rows = claymd::io::curves::read(&d.join("curves.csv")).map_err(|e| e.to_string())?;
             Ok(RunCurve { label, rows })
         })
         .collect()

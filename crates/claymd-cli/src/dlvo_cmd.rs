@@ -2,7 +2,8 @@
 //! potential's radial functions.
 
 use crate::plot::{self, Series, PALETTE};
-use claymd::dlvo::calibrate::{calibrate, parameter_file, CalibrationSettings, CoreRule, FitRule};
+use claymd::config::parameter_file;
+use claymd::dlvo::calibrate::{calibrate, CalibrationSettings, CoreRule, FitRule};
 use claymd::dlvo::{DlvoModel, DomainPair, EdlModel, Extrema, SurfacePotentials};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -182,7 +183,7 @@ pub struct CalibrateArgs {
 enum Rule {
     /// barrier height and position matched exactly, δ by least squares
     BarrierMatched,
-    /// plain weighted least squares (SPEC §3.5)
+    /// plain weighted least squares (docs/model.md#calibration)
     LeastSquares,
 }
 

@@ -24,7 +24,7 @@ pub struct InitArgs {
 type Example = (&'static str, &'static str, &'static str, &'static [(&'static str, &'static str)]);
 
 const EXAMPLES: &[Example] = &[
-    ("default", "the built-in default run (as `claymd run` without a config)", claymd::io::config::DEFAULT_CONFIG, &[]),
+    ("default", "the built-in default run (as `claymd run` without a config)", claymd::config::DEFAULT_CONFIG, &[]),
     ("quickstart", "two-minute Gay-Berne smoke run (the engine check)", include_str!("../../../examples/quickstart.toml"), &[]),
     (
         "lammps-parity",

@@ -1,9 +1,9 @@
 //! `claymd`: the command-line front end of the claymd library.
 
 use clap::{Parser, Subcommand};
-use claymd::io::config::LoadedConfig;
+use claymd::config::LoadedConfig;
 use claymd::io::provenance::{utc_now, Provenance};
-use claymd::protocol::runner::{Driver, StopReason};
+use claymd::protocol::{Driver, StopReason};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -150,7 +150,7 @@ fn drive(mut d: Driver, dir: &Path, quiet: bool, watch: bool) -> Result<ExitCode
     if watch {
         watch_parent(&flag);
     }
-    let pb = progress_bar(quiet, d.total_steps, d.sim.system.step);
+    let pb = progress_bar(quiet, d.total_steps(), d.sim().system().step);
     let res = d.run(&flag, &mut |s, _| pb.set_position(s));
     pb.finish_and_clear();
     let summary = match res {
@@ -196,7 +196,7 @@ fn drive(mut d: Driver, dir: &Path, quiet: bool, watch: bool) -> Result<ExitCode
 /// the run's data are already safe.
 fn stage_figures(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
-    let rows = match claymd::analysis::curves::read(&dir.join("curves.csv")) {
+    let rows = match claymd::io::curves::read(&dir.join("curves.csv")) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("warning: no figures: {e}");
@@ -257,18 +257,18 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
                 seeds.push(v.seed);
             }
             seeds.push(c.thermostat.seed);
-            let d = Driver::start(&lc, &dir, force, &provenance(seeds))?;
-            for w in d.sim.model.warnings(&d.sim.system.species, d.sim.dt) {
+            let d = lc.start(&dir, force, &provenance(seeds))?;
+            for w in d.sim().model().warnings(&d.sim().system().species, d.sim().dt()) {
                 eprintln!("warning: {w}");
             }
             if !quiet {
                 eprintln!(
                     "claymd {}: {} particles, {} pairs in the list, {} steps of {} µs, {} thread(s) → {}",
                     env!("CARGO_PKG_VERSION"),
-                    d.sim.system.len(),
-                    d.sim.nl.pairs(),
-                    d.total_steps,
-                    d.sim.dt,
+                    d.sim().system().len(),
+                    d.sim().neighbor_list().pairs(),
+                    d.total_steps(),
+                    d.sim().dt(),
                     rayon::current_num_threads(),
                     dir.display()
                 );
@@ -277,26 +277,20 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
         }
         Command::Validate { config, set } => {
             let lc = LoadedConfig::from_file(&config, &set)?;
-            // also read the data file and build the interaction, as a run would
-            let sys = claymd::protocol::runner::initial_system(&lc)?;
-            let mut sim = claymd::protocol::runner::Simulation::new(&lc.config, sys)?;
-            sim.setup()?;
-            for w in sim.model.warnings(&sim.system.species, sim.dt) {
+            // every check a run makes before its first step: the file, every stage override,
+            // the particles (data file, lattice or branched run), the plan, overlaps
+            let (plan, system) = lc.check()?;
+            for w in plan.model.warnings(&system.species, plan.dt) {
                 println!("warning: {w}");
             }
-            println!(
-                "{}: valid ({} particles, {} pairs within the cut-off at step 0)",
-                config.display(),
-                sim.system.len(),
-                sim.last.interacting
-            );
+            println!("{}: valid ({} particles, {} stage target(s))", config.display(), system.len(), plan.targets.len());
             Ok(ExitCode::SUCCESS)
         }
         Command::Resume { dir, steps, quiet, threads, watch_parent } => {
             set_threads(threads.unwrap_or(0));
-            let d = Driver::resume(&dir, steps)?;
+            let d = claymd::config::resume(&dir, steps)?;
             if !quiet {
-                eprintln!("resuming {} at step {} of {}", dir.display(), d.sim.system.step, d.total_steps);
+                eprintln!("resuming {} at step {} of {}", dir.display(), d.sim().system().step, d.total_steps());
             }
             drive(d, &dir, quiet, watch_parent)
         }

@@ -10,9 +10,9 @@
 
 use crate::curves_plot;
 use claymd::analysis::curves;
-use claymd::io::config::LoadedConfig;
+use claymd::config::run_complete;
+use claymd::config::LoadedConfig;
 use claymd::io::write_atomic;
-use claymd::protocol::runner::run_complete;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -262,7 +262,7 @@ fn execute(jobs: &[Job], parallel: usize, threads: usize) -> Result<Vec<PathBuf>
 
 /// Summary figures of one run.
 fn indices(dir: &Path) -> Result<[f64; 7], String> {
-    let rows = curves::read(&dir.join("curves.csv")).map_err(|e| e.to_string())?;
+    let rows = claymd::io::curves::read(&dir.join("curves.csv")).map_err(|e| e.to_string())?;
     let b = curves::branches(&rows);
     let nan = f64::NAN;
     let max_target = rows.iter().map(|r| r.target).fold(f64::NEG_INFINITY, f64::max);

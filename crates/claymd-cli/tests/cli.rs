@@ -62,7 +62,7 @@ fn default_run_is_a_compression_experiment_with_curves_figures_and_pictures() {
     ] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
-    let rows = claymd::analysis::curves::read(&out.join("curves.csv")).unwrap();
+    let rows = claymd::io::curves::read(&out.join("curves.csv")).unwrap();
     let targets: Vec<f64> = rows.iter().map(|r| r.target).collect();
     assert_eq!(targets, vec![0.1, 1.0, 10.0, 100.0, 200.0, 50.0, 10.0, 50.0, 200.0, 1000.0]);
     assert!(rows.iter().all(|r| r.e.is_finite() && r.k0.is_finite() && r.sigma_v.is_finite()));
@@ -376,6 +376,20 @@ fn tiny_sweep(dir: &Path, out: &str) -> PathBuf {
     f
 }
 
+/// Whether a `checkpoint.bin` lies anywhere under `root`, tolerating folders that appear or
+/// vanish while the sweep runs.
+fn has_checkpoint(root: &Path) -> bool {
+    let Ok(entries) = std::fs::read_dir(root) else { return false };
+    entries.flatten().any(|e| {
+        let p = e.path();
+        if p.is_dir() {
+            has_checkpoint(&p)
+        } else {
+            p.file_name().is_some_and(|n| n == "checkpoint.bin")
+        }
+    })
+}
+
 fn files_under(root: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let mut stack = vec![root.to_path_buf()];
@@ -444,7 +458,13 @@ fn sweep_survives_sigkill_and_completes_without_repeating_a_run() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(2500));
+    // kill as soon as a run has started (its first checkpoint is on disk), whatever the
+    // machine's speed: a fixed delay let a fast machine finish the sweep first
+    let started = std::time::Instant::now();
+    while !has_checkpoint(&dir.join("killed")) {
+        assert!(started.elapsed().as_secs() < 120, "no run of the sweep started");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     assert!(!dir.join("killed/summary.csv").exists(), "killed before the end");

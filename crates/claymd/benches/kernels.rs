@@ -29,7 +29,7 @@ fn pair_kernel(c: &mut Criterion) {
 
 fn clay_kernel(c: &mut Criterion) {
     let sim = claymd::bench::clay_dense(5, 40, 300.0, &[]).unwrap();
-    let claymd::protocol::runner::Model::Clay { pot, .. } = &sim.model else { unreachable!() };
+    let claymd::interaction::model::Model::Clay { pot, .. } = sim.model() else { unreachable!() };
     let q = Quat::from_axis_angle(DVec3::new(0.3, 0.9, 0.0).normalize(), 0.03);
     let si = pot.site(0, Quat::IDENTITY);
     let sj = pot.site(0, q);
@@ -47,11 +47,13 @@ fn clay_kernel(c: &mut Criterion) {
 }
 
 fn neighbour_build(c: &mut Criterion) {
-    let mut sim = gb_disc(22).unwrap();
+    let sim = gb_disc(22).unwrap();
+    let mut nl = claymd::neighbor::NeighborList::new(sim.model().cutoff(), sim.neighbor_list().skin);
+    let mut sys = sim.system().clone();
     let mut g = c.benchmark_group("neighbor");
-    g.throughput(Throughput::Elements(sim.system.len() as u64));
+    g.throughput(Throughput::Elements(sys.len() as u64));
     g.sample_size(20);
-    g.bench_function("build_10648", |b| b.iter(|| sim.nl.build(&mut sim.system).unwrap()));
+    g.bench_function("build_10648", |b| b.iter(|| nl.build(&mut sys).unwrap()));
     g.finish();
 }
 
@@ -59,7 +61,7 @@ fn whole_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("md_step");
     for n in [10usize, 22] {
         let mut sim = gb_disc(n).unwrap();
-        g.throughput(Throughput::Elements(sim.system.len() as u64));
+        g.throughput(Throughput::Elements(sim.system().len() as u64));
         g.sample_size(20);
         g.bench_function(format!("gb_discs_{}", n * n * n), |b| b.iter(|| sim.step().unwrap()));
     }

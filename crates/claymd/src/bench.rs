@@ -4,8 +4,8 @@
 //! r_c = 2.5, skin 0.3) on a simple-cubic lattice of spacing 2.05 µm with random orientations,
 //! NVE with the Richardson integrator (as LAMMPS `fix nve/asphere`), Δt = 0.001 µs.
 
-use crate::io::config::LoadedConfig;
-use crate::protocol::runner::{initial_system, Simulation};
+use crate::config::LoadedConfig;
+use crate::protocol::Simulation;
 use crate::Result;
 
 /// Configuration text of the Gay-Berne disc benchmark for an n×n×n lattice.
@@ -42,8 +42,8 @@ skin = 0.3
 /// A set-up simulation of the Gay-Berne disc benchmark (n³ particles).
 pub fn gb_disc(n: usize) -> Result<Simulation> {
     let lc = LoadedConfig::from_str(&gb_disc_config(n), "<bench>", std::path::Path::new("."), "bench", &[])?;
-    let sys = initial_system(&lc)?;
-    let mut sim = Simulation::new(&lc.config, sys)?;
+    let (plan, sys) = lc.prepare()?;
+    let mut sim = Simulation::new(&plan, sys);
     sim.setup()?;
     Ok(sim)
 }
@@ -115,9 +115,9 @@ pub fn clay_dense(cols: usize, per_col: usize, temperature: f64, overrides: &[St
     let data = dir.join("columns.data");
     crate::io::write_atomic(&data, crate::io::lammps_data::write(&sys, "claymd dense clay benchmark").as_bytes())?;
     let lc = LoadedConfig::from_str(&clay_config(temperature), "<clay bench>", &dir, "clay-bench", overrides)?;
-    let sys = initial_system(&lc)?;
+    let (plan, sys) = lc.prepare()?;
     let _ = std::fs::remove_dir_all(&dir);
-    let mut sim = Simulation::new(&lc.config, sys)?;
+    let mut sim = Simulation::new(&plan, sys);
     sim.setup()?;
     Ok(sim)
 }

@@ -6,6 +6,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod config;
 pub mod control;
 pub mod dlvo;
 pub mod error;

@@ -2,6 +2,7 @@
 //! quaternions (w, x, y, z; body → lab) and a symmetric eigen-solver.
 
 pub use glam::{DMat3, DVec3};
+use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 /// Unit quaternion q = (w, x, y, z) with the LAMMPS convention: R(q) maps body → lab.
@@ -258,6 +259,15 @@ pub fn sym_eigen(m: &Sym3) -> ([f64; 3], DMat3) {
     let vals = [a[idx[0]][idx[0]], a[idx[1]][idx[1]], a[idx[2]][idx[2]]];
     let col = |c: usize| DVec3::new(v[0][c], v[1][c], v[2][c]);
     (vals, DMat3::from_cols(col(idx[0]), col(idx[1]), col(idx[2])))
+}
+
+/// Uniformly random rotation (Shoemake): q = (√(1−u₁) sin 2πu₂, √(1−u₁) cos 2πu₂,
+/// √u₁ sin 2πu₃, √u₁ cos 2πu₃).
+pub fn random_orientation<R: Rng>(rng: &mut R) -> Quat {
+    let (u1, u2, u3): (f64, f64, f64) = (rng.gen(), rng.gen(), rng.gen());
+    let tau = std::f64::consts::TAU;
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    Quat::new(a * (tau * u2).sin(), a * (tau * u2).cos(), b * (tau * u3).sin(), b * (tau * u3).cos())
 }
 
 #[cfg(test)]

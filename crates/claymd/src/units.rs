@@ -1,4 +1,4 @@
-//! Internal units: LAMMPS `units micro` (SPEC §6.1).
+//! Internal units: LAMMPS `units micro` (docs/model.md#units-and-constants).
 //!
 //! length µm, mass pg, time µs, energy pg·µm²/µs² = 1e-15 J, force 1e-9 N,
 //! pressure 1 kPa, stiffness 1e-3 N/m, velocity m/s, density pg/µm³ = 1000 kg/m³.

@@ -1,13 +1,12 @@
-//! Clay potential physics (SPEC §2, §11): forces = −∇U, reference configurations, domain
+//! Clay potential physics (docs/model.md#the-clay-potential, §11): forces = −∇U, reference configurations, domain
 //! switching, continuity edge-on, the reference code's force model term by term, angular
 //! momentum balance and NVE energy conservation.
 
+use claymd::config::LoadedConfig;
 use claymd::dlvo::DomainPair;
 use claymd::interaction::clay::{Clay, ClayParams, ForceModel, GapModel};
 use claymd::interaction::PairInteraction;
-use claymd::io::config::LoadedConfig;
 use claymd::math::{DVec3, Quat};
-use claymd::protocol::runner::clay_from_config;
 use claymd::system::Species;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -15,7 +14,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 fn preset_params(name: &str) -> ClayParams {
     let text = format!("[system.lattice]\nn = [3, 3, 3]\nspacing = 2.05\n[interaction]\nkind = \"clay\"\npreset = \"{name}\"\n");
     let lc = LoadedConfig::from_str(&text, "<test>", std::path::Path::new("."), "t", &[]).unwrap();
-    clay_from_config(&lc.config.interaction, &[Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)]).unwrap().params().clone()
+    claymd::config::clay_potential(&lc, &[Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)]).unwrap().params().clone()
 }
 
 fn clay(p: ClayParams) -> Clay {
@@ -115,7 +114,7 @@ fn exact_forces_and_torques_are_minus_gradient_of_energy() {
         q.a_exp = 0.75;
         q.face_wells = DVec3::new(0.6, 0.8, 1.4);
         check_gradient(&clay(q), 150, 4, 5e-4, 0.25, false);
-        // the exact-gap variant (SPEC §2.9): envelope-theorem derivatives of the true gap
+        // the exact-gap variant (docs/model.md#exact-gap): envelope-theorem derivatives of the true gap
         let mut e = p.clone();
         e.gap = GapModel::Exact;
         check_gradient(&clay(e.clone()), 150, 5, 5e-4, 0.25, false);
@@ -137,7 +136,7 @@ fn exact_gap_places_the_t_contact_at_the_true_gap() {
 
 #[test]
 fn reference_configurations_give_spec_values() {
-    // SPEC §11 with υ = 1, μ = 1, face wells (ε_a, ε_b, ε_c) = (0.5, 0.5, 2)
+    // docs/model.md#reference-values with υ = 1, μ = 1, face wells (ε_a, ε_b, ε_c) = (0.5, 0.5, 2)
     let mut p = preset_params("kaolinite-ph8");
     p.upsilon = 1.0;
     p.face_wells = DVec3::new(0.5, 0.5, 2.0);
@@ -211,7 +210,7 @@ fn reference_forces_follow_the_fidelity_formulas_term_by_term() {
         let (te, info) = eval(&exact, qi, qj, r).unwrap();
         let (tr, _) = eval(&reference, qi, qj, r).unwrap();
         assert_eq!(te.energy, tr.energy, "energies agree");
-        // independent evaluation of the weight terms (SPEC §2.6), A = 1: w' = 2c
+        // independent evaluation of the weight terms (docs/model.md#forces-and-torques), A = 1: w' = 2c
         let (si, sj) = (exact.site(0, qi), exact.site(0, qj));
         let rl = r.length();
         let rh = r / rl;

@@ -2,7 +2,7 @@
 //! bookkeeping and the energy ledger with box work.
 
 use claymd::bench::clay_dense;
-use claymd::protocol::runner::Simulation;
+use claymd::protocol::Simulation;
 
 fn servo(mode: &str, target: f64) -> Simulation {
     let o: Vec<String> = vec![
@@ -21,9 +21,9 @@ fn servo(mode: &str, target: f64) -> Simulation {
 fn oedometer_compresses_without_lateral_strain_and_books_the_box_work() {
     // target far above the columns' σ_zz = 0.142 kPa: the servo strains at its inertial-number cap
     let mut sim = servo("oedometer", 50.0);
-    let (lx, ly, lz0) = (sim.system.domain.len.x, sim.system.domain.len.y, sim.system.domain.len.z);
+    let (lx, ly, lz0) = (sim.system().domain.len.x, sim.system().domain.len.y, sim.system().domain.len.z);
     let p0 = sim.thermo().pressure.zz;
-    let vs = sim.system.solids_volume();
+    let vs = sim.system().solids_volume();
     let (mut e_lo, mut e_hi, mut pe) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
     let steps = 8000;
     for n in 1..=steps {
@@ -52,11 +52,11 @@ fn oedometer_compresses_without_lateral_strain_and_books_the_box_work() {
 fn isotropic_servo_strains_all_axes_equally() {
     let target = 0.1; // kPa; p' starts at 0.048 kPa
     let mut sim = servo("isotropic", target);
-    let l0 = sim.system.domain.len;
+    let l0 = sim.system().domain.len;
     for _ in 0..4000 {
         sim.step().unwrap();
     }
-    let l = sim.system.domain.len;
+    let l = sim.system().domain.len;
     let s = l / l0;
     assert!(s.x < 1.0, "compressed");
     // the same strain is applied to every axis; the ratios differ only by the round-off of 4000
@@ -65,7 +65,7 @@ fn isotropic_servo_strains_all_axes_equally() {
     assert!(sim.thermo().inertial_number <= 0.05 * (1.0 + 1e-9));
 }
 
-fn staged_config(extra: &[&str]) -> (std::path::PathBuf, claymd::io::config::LoadedConfig) {
+fn staged_config(extra: &[&str]) -> (std::path::PathBuf, claymd::config::LoadedConfig) {
     static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let dir = std::env::temp_dir().join(format!("claymd-stages-{}-{call}", std::process::id()));
@@ -102,18 +102,18 @@ every = 1000
 "#
     );
     let o: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
-    let lc = claymd::io::config::LoadedConfig::from_str(&cfg, "<stages>", &dir, "stages", &o).unwrap();
+    let lc = claymd::config::LoadedConfig::from_str(&cfg, "<stages>", &dir, "stages", &o).unwrap();
     (dir, lc)
 }
 
 #[test]
 fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
-    use claymd::protocol::runner::{Driver, StopReason};
+    use claymd::protocol::StopReason;
     use std::sync::atomic::{AtomicBool, Ordering};
     let (dir, lc) = staged_config(&[]);
     let prov = claymd::io::provenance::Provenance::default();
     let never = AtomicBool::new(false);
-    let mut a = Driver::start(&lc, &dir.join("a"), false, &prov).unwrap();
+    let mut a = lc.start(&dir.join("a"), false, &prov).unwrap();
     a.run(&never, &mut |_, _| {}).unwrap();
     let curves = std::fs::read_to_string(dir.join("a/curves.csv")).unwrap();
     let mut lines = curves.lines();
@@ -178,8 +178,8 @@ fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
     assert_eq!(rows.iter().map(|r| col(r, "converged")).collect::<Vec<_>>(), vec![1.0, 1.0, 0.0]);
     // the same schedule interrupted inside the second stage and resumed ends identically
     let stop = AtomicBool::new(false);
-    let mut b = Driver::start(&lc, &dir.join("b"), false, &prov).unwrap();
-    let steps_a = a.sim.system.step;
+    let mut b = lc.start(&dir.join("b"), false, &prov).unwrap();
+    let steps_a = a.sim().system().step;
     let s = b
         .run(&stop, &mut |step, _| {
             if step >= steps_a - 700 {
@@ -189,9 +189,9 @@ fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
         .unwrap();
     assert_eq!(s.reason, StopReason::Interrupted);
     drop(b);
-    let mut b = Driver::resume(&dir.join("b"), None).unwrap();
+    let mut b = claymd::config::resume(&dir.join("b"), None).unwrap();
     b.run(&never, &mut |_, _| {}).unwrap();
-    assert!(a.sim.system == b.sim.system, "state differs after resume");
+    assert!(a.sim().system() == b.sim().system(), "state differs after resume");
     for f in ["curves.csv", "thermo.csv", "dump.lammpstrj"] {
         assert!(std::fs::read(dir.join("a").join(f)).unwrap() == std::fs::read(dir.join("b").join(f)).unwrap(), "{f} differs after resume");
     }
@@ -202,11 +202,10 @@ fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
 fn the_equilibrium_criteria_hold_a_target_open() {
     // the isotropic target of the schedule above converges on stress alone (previous test);
     // with an unbalanced-force limit no sample can meet it stays open to the budget
-    use claymd::protocol::runner::Driver;
     use std::sync::atomic::AtomicBool;
     let (dir, lc) = staged_config(&["stage[1].force_ratio=1e-12", "stage[2].targets_kpa=[0.14]", "stage[2].ke_ratio=1e-12"]);
     let prov = claymd::io::provenance::Provenance::default();
-    let mut a = Driver::start(&lc, &dir.join("a"), false, &prov).unwrap();
+    let mut a = lc.start(&dir.join("a"), false, &prov).unwrap();
     a.run(&AtomicBool::new(false), &mut |_, _| {}).unwrap();
     let curves = std::fs::read_to_string(dir.join("a/curves.csv")).unwrap();
     let mut lines = curves.lines();

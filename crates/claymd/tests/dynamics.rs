@@ -1,9 +1,9 @@
 //! Whole-system dynamics: NVE energy conservation and its order in Δt, momentum
 //! conservation, thread-count independence and bitwise-exact checkpoint/resume.
 
-use claymd::io::config::LoadedConfig;
+use claymd::config::LoadedConfig;
 use claymd::io::provenance::Provenance;
-use claymd::protocol::runner::{initial_system, Driver, Simulation};
+use claymd::protocol::Simulation;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -14,7 +14,8 @@ fn parity_config(overrides: &[&str]) -> LoadedConfig {
 }
 
 fn simulation(lc: &LoadedConfig) -> Simulation {
-    let mut sim = Simulation::new(&lc.config, initial_system(lc).unwrap()).unwrap();
+    let (plan, sys) = lc.prepare().unwrap();
+    let mut sim = Simulation::new(&plan, sys);
     sim.setup().unwrap();
     sim
 }
@@ -67,8 +68,8 @@ fn nve_conserves_total_linear_momentum() {
     let momentum = |s: &Simulation| -> (claymd::math::DVec3, f64) {
         let mut p = claymd::math::DVec3::ZERO;
         let mut scale = 0.0;
-        for k in 0..s.system.len() {
-            let m = s.system.mass(k) * s.system.particles.v[k];
+        for k in 0..s.system().len() {
+            let m = s.system().mass(k) * s.system().particles.v[k];
             p += m;
             scale += m.length();
         }
@@ -90,7 +91,7 @@ fn run_with_threads(threads: usize, steps: usize) -> claymd::system::System {
         for _ in 0..steps {
             sim.step().unwrap();
         }
-        sim.system
+        sim.system().clone()
     })
 }
 
@@ -128,14 +129,14 @@ fn resumed_run_is_bitwise_identical_to_an_uninterrupted_one() {
     let full = temp_dir("full");
     let mut lc = parity_config(&o);
     lc.config.run.steps = 300;
-    let mut d = Driver::start(&lc, &full, false, &provenance()).unwrap();
+    let mut d = lc.start(&full, false, &provenance()).unwrap();
     d.run(&never, &mut |_, _| {}).unwrap();
-    let end_full = d.sim.system.clone();
+    let end_full = d.sim().system().clone();
     // interrupted at step 130 (the flag is raised by the progress callback, as Ctrl-C would),
     // then resumed to 300
     let part = temp_dir("part");
     let stop = AtomicBool::new(false);
-    let mut d = Driver::start(&lc, &part, false, &provenance()).unwrap();
+    let mut d = lc.start(&part, false, &provenance()).unwrap();
     let s = d
         .run(&stop, &mut |step, _| {
             if step >= 128 {
@@ -143,13 +144,13 @@ fn resumed_run_is_bitwise_identical_to_an_uninterrupted_one() {
             }
         })
         .unwrap();
-    assert_eq!(s.reason, claymd::protocol::runner::StopReason::Interrupted);
+    assert_eq!(s.reason, claymd::protocol::StopReason::Interrupted);
     assert!(s.step < 300);
     drop(d);
     // simulate rows written after the checkpoint by a killed process: they must be cut back
-    let mut d = Driver::resume(&part, None).unwrap();
+    let mut d = claymd::config::resume(&part, None).unwrap();
     d.run(&never, &mut |_, _| {}).unwrap();
-    assert!(d.sim.system == end_full, "final state differs after resume");
+    assert!(*d.sim().system() == end_full, "final state differs after resume");
     for f in ["thermo.csv", "dump.lammpstrj"] {
         let a = std::fs::read(full.join(f)).unwrap();
         let b = std::fs::read(part.join(f)).unwrap();
@@ -165,7 +166,7 @@ fn resume_cuts_back_rows_written_after_the_checkpoint() {
     let dir = temp_dir("cut");
     let mut lc = parity_config(&["output.checkpoint_every=50", "output.thermo_every=10", "output.dump.every=10"]);
     lc.config.run.steps = 100;
-    let mut d = Driver::start(&lc, &dir, false, &provenance()).unwrap();
+    let mut d = lc.start(&dir, false, &provenance()).unwrap();
     d.run(&never, &mut |_, _| {}).unwrap();
     let thermo_100 = std::fs::read_to_string(dir.join("thermo.csv")).unwrap();
     // a killed run would leave a stale checkpoint with rows after it: emulate by rewinding
@@ -173,14 +174,14 @@ fn resume_cuts_back_rows_written_after_the_checkpoint() {
     let mut lc2 = lc.clone();
     lc2.config.run.steps = 50;
     let dir2 = temp_dir("cut2");
-    let mut d2 = Driver::start(&lc2, &dir2, false, &provenance()).unwrap();
+    let mut d2 = lc2.start(&dir2, false, &provenance()).unwrap();
     d2.run(&never, &mut |_, _| {}).unwrap();
     // append junk rows, as a process killed between checkpoint and exit could leave
     use std::io::Write;
     let mut f = std::fs::OpenOptions::new().append(true).open(dir2.join("thermo.csv")).unwrap();
     writeln!(f, "51,junk").unwrap();
     drop(f);
-    let mut d3 = Driver::resume(&dir2, Some(100)).unwrap();
+    let mut d3 = claymd::config::resume(&dir2, Some(100)).unwrap();
     d3.run(&never, &mut |_, _| {}).unwrap();
     assert_eq!(std::fs::read_to_string(dir2.join("thermo.csv")).unwrap(), thermo_100);
     let _ = std::fs::remove_dir_all(&dir);

@@ -1,9 +1,9 @@
-//! Friction in whole systems (SPEC §4): μ = 0 equals the friction-free path bitwise, h > h_f
+//! Friction in whole systems (docs/model.md#friction): μ = 0 equals the friction-free path bitwise, h > h_f
 //! gives no friction and clears the history, Newton's third law and angular momentum with
 //! friction, invariance under a global rotation, and the energy ledger.
 
 use claymd::bench::clay_dense;
-use claymd::protocol::runner::Simulation;
+use claymd::protocol::Simulation;
 
 fn columns(friction: &[&str], temperature: f64) -> Simulation {
     let o: Vec<String> = friction.iter().map(|s| s.to_string()).collect();
@@ -19,7 +19,7 @@ fn zero_mu_is_bitwise_equal_to_the_friction_free_path() {
         b.step().unwrap();
     }
     assert!(b.thermo().contacts > 0, "the friction path ran on real contacts");
-    assert!(a.system == b.system, "μ = 0 changed the trajectory");
+    assert!(a.system() == b.system(), "μ = 0 changed the trajectory");
 }
 
 #[test]
@@ -60,9 +60,9 @@ fn pair_config(data: &str, extra: &[&str]) -> Simulation {
     std::fs::write(dir.join("pair.data"), data).unwrap();
     let cfg = "[system]\ndata = \"pair.data\"\n[interaction]\nkind = \"clay\"\npreset = \"kaolinite-ph4\"\n[integrator]\ntimestep = 0.00001\n[neighbor]\nskin = 0.1\n[friction]\nmu = 0.5\nh_f = 0.2\n";
     let o: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
-    let lc = claymd::io::config::LoadedConfig::from_str(cfg, "<test>", &dir, "t", &o).unwrap();
-    let sys = claymd::protocol::runner::initial_system(&lc).unwrap();
-    let mut sim = Simulation::new(&lc.config, sys).unwrap();
+    let lc = claymd::config::LoadedConfig::from_str(cfg, "<test>", &dir, "t", &o).unwrap();
+    let (plan, sys) = lc.prepare().unwrap();
+    let mut sim = Simulation::new(&plan, sys);
     sim.setup().unwrap();
     sim
 }
@@ -84,7 +84,7 @@ fn newton_third_law_and_angular_momentum_hold_with_friction() {
     let mut checked = 0;
     for _ in 0..400 {
         sim.step().unwrap();
-        let p = &sim.system.particles;
+        let p = &sim.system().particles;
         if sim.thermo().contacts == 0 {
             continue;
         }
@@ -110,12 +110,12 @@ fn no_friction_beyond_h_f_and_the_history_is_cleared() {
         none.step().unwrap();
     }
     assert_eq!(far.thermo().contacts, 0);
-    assert!(far.system == none.system, "h > h_f must give the friction-free motion");
+    assert!(far.system() == none.system(), "h > h_f must give the friction-free motion");
     // a contact that separates past h_f loses its history (and its spring energy is dissipated)
     let data = sliding_pair([1.0, 0.0, 0.0, 0.0], [0.3, 0.0, 2.0], [0.0; 3], 10.21);
     let mut sim = pair_config(&data, &["friction.h_f=0.05"]);
     sim.step().unwrap();
-    assert!(sim.history.iter().any(|h| h.active && h.xi.length() > 0.0), "contact with a stretched spring");
+    assert!(sim.contact_history().springs().iter().any(|h| h.active && h.xi.length() > 0.0), "contact with a stretched spring");
     for _ in 0..3000 {
         sim.step().unwrap();
         if sim.thermo().contacts == 0 {
@@ -123,8 +123,8 @@ fn no_friction_beyond_h_f_and_the_history_is_cleared() {
         }
     }
     assert_eq!(sim.thermo().contacts, 0, "the platelets separated beyond h_f");
-    assert!(sim.history.iter().all(|h| !h.active && h.xi == claymd::math::DVec3::ZERO), "history cleared");
-    assert!(sim.w_friction > 0.0);
+    assert!(sim.contact_history().springs().iter().all(|h| !h.active && h.xi == claymd::math::DVec3::ZERO), "history cleared");
+    assert!(sim.ledger().w_friction > 0.0);
 }
 
 #[test]
@@ -150,7 +150,7 @@ fn friction_is_invariant_under_a_global_rotation() {
         b_sim.step().unwrap();
     }
     assert!(a_sim.thermo().contacts > 0);
-    let (pa, pb) = (&a_sim.system.particles, &b_sim.system.particles);
+    let (pa, pb) = (&a_sim.system().particles, &b_sim.system().particles);
     for k in 0..2 {
         let scale = pa.f[k].length();
         assert!((rm * pa.f[k] - pb.f[k]).length() <= 1e-8 * scale, "force rotates with the configuration");
@@ -160,14 +160,13 @@ fn friction_is_invariant_under_a_global_rotation() {
 }
 
 fn slide_rows() -> Vec<Vec<f64>> {
-    use claymd::io::config::LoadedConfig;
-    use claymd::protocol::runner::Driver;
+    use claymd::config::LoadedConfig;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/friction/slide.toml");
     let lc = LoadedConfig::from_file(&path, &[]).unwrap();
     let dir = std::env::temp_dir().join(format!("claymd-slide-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let prov = claymd::io::provenance::Provenance::default();
-    let mut d = Driver::start(&lc, &dir, false, &prov).unwrap();
+    let mut d = lc.start(&dir, false, &prov).unwrap();
     d.run(&std::sync::atomic::AtomicBool::new(false), &mut |_, _| {}).unwrap();
     let text = std::fs::read_to_string(dir.join("slide.csv")).unwrap();
     let mut lines = text.lines();
@@ -217,7 +216,7 @@ fn sliding_example_shows_the_spring_slider_loop() {
 
 #[test]
 fn resumed_frictional_run_is_bitwise_identical() {
-    use claymd::protocol::runner::{Driver, StopReason};
+    use claymd::protocol::StopReason;
     use std::sync::atomic::{AtomicBool, Ordering};
     let dir = std::env::temp_dir().join(format!("claymd-fric-resume-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -235,13 +234,13 @@ fn resumed_frictional_run_is_bitwise_identical() {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    let lc = claymd::io::config::LoadedConfig::from_str(&claymd::bench::clay_config(1e6), "<t>", &dir, "t", &o).unwrap();
+    let lc = claymd::config::LoadedConfig::from_str(&claymd::bench::clay_config(1e6), "<t>", &dir, "t", &o).unwrap();
     let prov = claymd::io::provenance::Provenance::default();
     let never = AtomicBool::new(false);
-    let mut a = Driver::start(&lc, &dir.join("a"), false, &prov).unwrap();
+    let mut a = lc.start(&dir.join("a"), false, &prov).unwrap();
     a.run(&never, &mut |_, _| {}).unwrap();
     let stop = AtomicBool::new(false);
-    let mut b = Driver::start(&lc, &dir.join("b"), false, &prov).unwrap();
+    let mut b = lc.start(&dir.join("b"), false, &prov).unwrap();
     let s = b
         .run(&stop, &mut |step, _| {
             if step >= 700 {
@@ -251,12 +250,12 @@ fn resumed_frictional_run_is_bitwise_identical() {
         .unwrap();
     assert_eq!(s.reason, StopReason::Interrupted);
     drop(b);
-    let mut b = Driver::resume(&dir.join("b"), None).unwrap();
-    assert!(b.sim.history.iter().any(|h| h.active), "contacts restored from the checkpoint");
+    let mut b = claymd::config::resume(&dir.join("b"), None).unwrap();
+    assert!(b.sim().contact_history().springs().iter().any(|h| h.active), "contacts restored from the checkpoint");
     b.run(&never, &mut |_, _| {}).unwrap();
-    assert!(a.sim.system == b.sim.system, "state differs after resume");
-    assert_eq!(a.sim.history, b.sim.history, "friction history differs after resume");
-    assert_eq!(a.sim.w_friction.to_bits(), b.sim.w_friction.to_bits());
+    assert!(a.sim().system() == b.sim().system(), "state differs after resume");
+    assert_eq!(a.sim().contact_history().springs(), b.sim().contact_history().springs(), "friction history differs after resume");
+    assert_eq!(a.sim().ledger().w_friction.to_bits(), b.sim().ledger().w_friction.to_bits());
     for f in ["thermo.csv", "dump.lammpstrj"] {
         assert!(std::fs::read(dir.join("a").join(f)).unwrap() == std::fs::read(dir.join("b").join(f)).unwrap(), "{f} differs");
     }
@@ -275,20 +274,23 @@ fn reference_contact_point_and_affine_slip_switches_act() {
         mid.step().unwrap();
         refc.step().unwrap();
     }
-    let p = &refc.system.particles;
+    let p = &refc.system().particles;
     assert!((p.f[0] + p.f[1]).length() <= 1e-12 * p.f[0].length());
     assert!(refc.thermo().contacts > 0);
-    assert!((mid.system.particles.torque[1] - p.torque[1]).length() > 0.0, "contact point changes the torques");
+    assert!((mid.system().particles.torque[1] - p.torque[1]).length() > 0.0, "contact point changes the torques");
     // affine slip: with a box strain rate the spring also loads from the affine motion
     let mut on = pair_config(&data, &[]);
     let mut off = pair_config(&data, &["friction.affine_slip=false"]);
-    on.strain_rate = claymd::math::DVec3::new(0.0, 0.0, -50.0);
-    off.strain_rate = on.strain_rate;
+    on.set_strain_rate(claymd::math::DVec3::new(0.0, 0.0, -50.0));
+    off.set_strain_rate(on.strain_rate());
     for _ in 0..50 {
         on.step().unwrap();
         off.step().unwrap();
     }
-    let (xa, xb) = (on.history.iter().find(|h| h.active).unwrap().xi, off.history.iter().find(|h| h.active).unwrap().xi);
+    let (xa, xb) = (
+        on.contact_history().springs().iter().find(|h| h.active).unwrap().xi,
+        off.contact_history().springs().iter().find(|h| h.active).unwrap().xi,
+    );
     assert!((xa - xb).length() > 1e-3 * xb.length(), "affine_slip adds −ε̇ r to the sliding velocity");
 }
 
@@ -305,13 +307,13 @@ fn history_survives_neighbour_list_rebuilds() {
             b.rebuild_now().unwrap();
         }
     }
-    let (ca, cb) = (a.contacts(), b.contacts());
-    assert!(b.nl.builds > a.nl.builds + 20, "rebuilds happened");
+    let (ca, cb) = (a.contact_records(), b.contact_records());
+    assert!(b.neighbor_list().builds > a.neighbor_list().builds + 20, "rebuilds happened");
     assert!(!ca.is_empty());
     assert_eq!(ca.len(), cb.len(), "the same contacts");
     for (x, y) in ca.iter().zip(&cb) {
-        assert_eq!((x.0, x.1), (y.0, y.1));
+        assert_eq!((x.i, x.j), (y.i, y.j));
         // positions are re-wrapped at rebuilds, which may change the last bits
-        assert!((x.2 - y.2).length() <= 1e-12 * x.2.length().max(1e-12), "spring of pair ({}, {}) changed", x.0, x.1);
+        assert!((x.xi - y.xi).length() <= 1e-12 * x.xi.length().max(1e-12), "spring of pair ({}, {}) changed", x.i, x.j);
     }
 }

@@ -1,9 +1,6 @@
-//! Reading `curves.csv` back, and the compression-test indices computed from it (SPEC §5):
+//! The rows of `curves.csv` (read by `io::curves`) and the compression-test indices computed from it ([model: outputs](../../../docs/model.md#observables)):
 //! compression index C_c = −Δe/Δlog₁₀σ'_v on first loading, swelling index C_s on unloading,
 //! and the signed hysteresis-loop area of an unload–reload cycle in the e–log₁₀σ'_v plane.
-
-use crate::error::{Error, Result};
-use std::path::Path;
 
 /// One row of `curves.csv` (the columns the indices and plots need).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -24,46 +21,6 @@ pub struct CurveRow {
     pub converged: bool,
     /// time step at which the row was written (0 when the file has no `step` column)
     pub step: u64,
-}
-
-/// Read the rows of a `curves.csv` by column name.
-pub fn read(path: &Path) -> Result<Vec<CurveRow>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    parse(&text).map_err(|message| Error::DataFile { path: path.to_path_buf(), line: message.0, message: message.1 })
-}
-
-/// Parse the text of a `curves.csv`; errors carry (line, message).
-pub fn parse(text: &str) -> std::result::Result<Vec<CurveRow>, (usize, String)> {
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().ok_or((1, "empty file".to_string()))?.split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).ok_or((1, format!("no column {name}")));
-    let (cs, ct, cv, ck, ce, cp, cc) =
-        (col("stage")?, col("target_kpa")?, col("sigma_v_kpa")?, col("k0")?, col("e")?, col("phi_zz")?, col("converged")?);
-    let c_step = header.iter().position(|h| *h == "step");
-    let mut rows = Vec::new();
-    for (n, l) in lines.enumerate() {
-        if l.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = l.split(',').collect();
-        let num = |k: usize| -> std::result::Result<f64, (usize, String)> {
-            f.get(k).and_then(|s| s.parse::<f64>().ok()).ok_or((n + 2, format!("column {} is not a number", header[k])))
-        };
-        rows.push(CurveRow {
-            stage: num(cs)? as usize,
-            target: num(ct)?,
-            sigma_v: num(cv)?,
-            k0: num(ck)?,
-            e: num(ce)?,
-            phi_zz: num(cp)?,
-            converged: num(cc)? != 0.0,
-            step: match c_step {
-                Some(k) => num(k)? as u64,
-                None => 0,
-            },
-        });
-    }
-    Ok(rows)
 }
 
 /// The branches of a loading path, by the direction of the targets: first loading up to the
@@ -249,12 +206,5 @@ mod tests {
         assert_eq!(b.loading.len(), 3);
         assert!(b.a().is_none() && swelling_index(&rows, &b).is_none() && loop_area(&rows, &b).is_none());
         assert!((compression_index(&rows, &b, 1.0, 100.0).unwrap() - 0.3).abs() < 1e-12);
-    }
-
-    #[test]
-    fn parse_names_a_bad_cell() {
-        let e = parse("stage,target_kpa,sigma_v_kpa,k0,e,phi_zz,converged\n1,2,x,1,1,1,1\n").unwrap_err();
-        assert_eq!(e.0, 2);
-        assert!(e.1.contains("sigma_v_kpa"));
     }
 }

@@ -1,4 +1,4 @@
-//! Observables: kinetic energies, temperature, stress tensor (SPEC §5), void ratio and the
+//! Observables: kinetic energies, temperature, stress tensor (docs/model.md#observables), void ratio and the
 //! fabric tensor Φ_ij = (1/N) Σ n_i n_j of the platelet normals.
 
 pub mod curves;
@@ -64,6 +64,8 @@ pub struct Thermo {
     pub w_box: f64,
     /// inertial number of the last box step (0 with a fixed box)
     pub inertial_number: f64,
+    /// neighbour-list builds so far
+    pub neigh_builds: u64,
 }
 
 /// Kinetic energies and the kinetic stress tensor Σ m v v. Summed in fixed chunks whose
@@ -161,6 +163,7 @@ pub fn measure(sys: &System, sums: &PairSums) -> Thermo {
         w_damping: 0.0,
         w_box: 0.0,
         inertial_number: 0.0,
+        neigh_builds: 0,
     }
 }
 
@@ -177,7 +180,7 @@ mod tests {
         let mut p = Particles::default();
         let n = 20_000;
         for k in 0..n {
-            p.push(k as u64 + 1, 0, DVec3::ZERO, crate::protocol::prepare::random_orientation(&mut rng));
+            p.push(k as u64 + 1, 0, DVec3::ZERO, crate::math::random_orientation(&mut rng));
         }
         let sys = System {
             particles: p,
@@ -187,7 +190,7 @@ mod tests {
             time: 0.0,
         };
         let f = fabric(&sys);
-        // SPEC §11: 1σ scatter of each diagonal √((1/5 − 1/9)/N) = 0.0021 here; allow 4σ
+        // docs/model.md#reference-values: 1σ scatter of each diagonal √((1/5 − 1/9)/N) = 0.0021 here; allow 4σ
         let tol = 4.0 * ((0.2f64 - 1.0 / 9.0) / n as f64).sqrt();
         for d in [f.xx, f.yy, f.zz] {
             assert!((d - 1.0 / 3.0).abs() < tol, "diagonal {d}");
@@ -211,7 +214,7 @@ mod tests {
         };
         let t = measure(&sys, &PairSums::default());
         assert!((t.fabric.zz - 1.0).abs() < 1e-14 && (t.fabric_eig[2] - 1.0).abs() < 1e-12);
-        // SPEC §0: e0 = 19.567 for spacing 2.05 µm (8 particles in a 4.1 µm box)
+        // docs/model.md#units-and-constants: e0 = 19.567 for spacing 2.05 µm (8 particles in a 4.1 µm box)
         assert!((t.void_ratio - 19.567).abs() < 1e-3, "e = {}", t.void_ratio);
     }
 }

@@ -1,9 +1,9 @@
-//! Box control: a stress servo acting on the box lengths with affine remapping (SPEC §7.2–7.3).
+//! Box control: a stress servo acting on the box lengths with affine remapping (docs/model.md#protocol).
 //!
 //! Each step the controlled axes are strained at the rate
 //! ε̇ = ε̇_max · clamp((σ − σ_t)/(b σ_ref), −1, 1), σ_ref = max(σ_t, σ_floor), b the
 //! proportional band (the relative error at which the rate saturates),
-//! with ε̇_max from the inertial-number limit I = ε̇ √(m/(σ_ref d)) ≤ I_max (SPEC §6.3:
+//! with ε̇_max from the inertial-number limit I = ε̇ √(m/(σ_ref d)) ≤ I_max (docs/model.md#time-step:
 //! ε̇_max = I_max √(σ_ref d/m), d the particle diameter) and an absolute cap per step.
 //! `isotropic` strains all three axes by the same ε̇ on the mean stress p' = tr σ/3;
 //! `oedometer` (one-dimensional loading) strains only z on σ'_v = σ_zz, with L_x and L_y

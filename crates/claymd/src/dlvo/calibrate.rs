@@ -1,4 +1,4 @@
-//! Calibration of the three-term radial functions to DLVO targets (SPEC §3.5).
+//! Calibration of the three-term radial functions to DLVO targets (docs/model.md#calibration).
 //!
 //! For each domain pair, U(h) = K12/(h+δ)¹² − K6/(h+δ)⁶ + K3/(h+δ)³ is fitted by weighted least
 //! squares to the target U*(h) = U_DLVO(h)/(η_ref χ_ref) at 400 points uniform in h ∈ [h_th, h_max] (residual
@@ -12,13 +12,14 @@
 
 use super::energy::{DlvoModel, Extrema};
 use super::surfaces::DomainPair;
+pub use crate::interaction::clay::RadialParams;
 use serde::{Deserialize, Serialize};
 
 /// How the quadratic core below h_th is built.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "rule", rename_all = "kebab-case")]
 pub enum CoreRule {
-    /// C¹ at h_th with the parabola's vertex at `h_v_nm` (SPEC §3.5 step 4; default 0.357 nm,
+    /// C¹ at h_th with the parabola's vertex at `h_v_nm` (docs/model.md#calibration step 4; default 0.357 nm,
     /// the DLVO primary-minimum position for faces)
     Vertex {
         /// vertex position (nm)
@@ -37,7 +38,7 @@ pub enum FitRule {
     /// δ by weighted least squares. Pairs without a barrier fall back to `least-squares`.
     #[default]
     BarrierMatched,
-    /// plain weighted least squares in (δ, K12 ≥ 0, K6, K3) (SPEC §3.5 step 3)
+    /// plain weighted least squares in (δ, K12 ≥ 0, K6, K3) (docs/model.md#calibration step 3)
     LeastSquares,
 }
 
@@ -61,7 +62,7 @@ pub struct CalibrationSettings {
 }
 
 impl Default for CalibrationSettings {
-    /// SPEC §3.5: h_th = 0.5 nm, fit to 30 nm, U_floor = 100 kT, σ = 0.01 µm, vertex at 0.357 nm.
+    /// docs/model.md#calibration: h_th = 0.5 nm, fit to 30 nm, U_floor = 100 kT, σ = 0.01 µm, vertex at 0.357 nm.
     fn default() -> Self {
         CalibrationSettings {
             h_th_nm: 0.5,
@@ -72,53 +73,6 @@ impl Default for CalibrationSettings {
             fit: FitRule::default(),
             eta_chi_ref: 1.0,
         }
-    }
-}
-
-/// Parameters of one domain pair's radial function, named as the reference code's
-/// `pair_coeff` (`gammasb sigma cfa cfb cfc h_th a_q b_q c_q`): µm and 1e-15 J.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RadialParams {
-    /// γ_sb: offset δ = γ_sb σ
-    pub gamma_sb: f64,
-    /// σ (µm)
-    pub sigma: f64,
-    /// C12 (1e-15 J)
-    pub c12: f64,
-    /// C6 (1e-15 J)
-    pub c6: f64,
-    /// C3 (1e-15 J)
-    pub c3: f64,
-    /// start of the quadratic core (µm)
-    pub h_th: f64,
-    /// core a_q (1e-15 J/µm²)
-    pub a_q: f64,
-    /// core b_q (1e-15 J/µm)
-    pub b_q: f64,
-    /// core c_q (1e-15 J)
-    pub c_q: f64,
-}
-
-impl RadialParams {
-    /// U(h) and dU/dh (1e-15 J, 1e-15 J/µm) at gap h (µm): C12ϱ¹² − C6ϱ⁶ + C3ϱ³,
-    /// ϱ = σ/(h + γσ), or a_q h² + b_q h + c_q below h_th (SPEC §2.2).
-    #[inline(always)]
-    pub fn eval(&self, h: f64) -> (f64, f64) {
-        if h < self.h_th {
-            return (self.a_q * h * h + self.b_q * h + self.c_q, 2.0 * self.a_q * h + self.b_q);
-        }
-        let rho = self.sigma / (h + self.gamma_sb * self.sigma);
-        let r3 = rho * rho * rho;
-        let r6 = r3 * r3;
-        let r12 = r6 * r6;
-        let u = self.c12 * r12 - self.c6 * r6 + self.c3 * r3;
-        let du = -(12.0 * self.c12 * r12 - 6.0 * self.c6 * r6 + 3.0 * self.c3 * r3) * rho / self.sigma;
-        (u, du)
-    }
-
-    /// Core stiffness 2 a_q in N/m.
-    pub fn core_stiffness_n_per_m(&self) -> f64 {
-        2.0 * self.a_q * crate::units::STIFFNESS_N_PER_M
     }
 }
 
@@ -301,58 +255,13 @@ pub fn calibrate(model: &DlvoModel, s: &CalibrationSettings) -> Vec<PairFit> {
     DomainPair::ALL.iter().map(|&p| fit_pair(model, p, s)).collect()
 }
 
-/// A clay parameter file (TOML, the format of `[interaction] parameters = FILE` and of the
-/// built-in presets) from a calibration: υ = 0, μ = 1, unit wells, A = 1 and the given
-/// centre cut-off, as the calibration's reference configurations assume.
-pub fn parameter_file(model: &DlvoModel, ph: f64, s: &CalibrationSettings, fits: &[PairFit], cutoff_um: f64, gap: &str) -> String {
-    use crate::io::config::{ClayParamFile, DomainPairConfig, WellsConfig};
-    let mut meta = toml::Table::new();
-    meta.insert(
-        "command".into(),
-        format!("claymd calibrate --ph {ph} --salt-mM {} --gap {gap}", model.electrolyte.concentration_molar * 1e3).into(),
-    );
-    meta.insert("ph".into(), ph.into());
-    meta.insert("salt_mM".into(), (model.electrolyte.concentration_molar * 1e3).into());
-    meta.insert("temperature_K".into(), model.electrolyte.temperature.into());
-    meta.insert("epsilon_r".into(), model.electrolyte.epsilon_r.into());
-    meta.insert("hamaker_J".into(), model.hamaker.into());
-    meta.insert("sigma_born_nm".into(), (model.sigma_born * 1e9).into());
-    meta.insert(
-        "psi_mV".into(),
-        toml::Value::Table({
-            let mut t = toml::Table::new();
-            t.insert("Si".into(), (model.psi.si * 1e3).into());
-            t.insert("Af".into(), (model.psi.af * 1e3).into());
-            t.insert("E".into(), (model.psi.e * 1e3).into());
-            t
-        }),
-    );
-    // the fit is the same function of the model's gap coordinate either way; the tag records
-    // which gap the radial functions are meant for (BP h is offset by 0.32 µm in T contacts)
-    meta.insert("gap".into(), gap.into());
-    meta.insert("settings".into(), toml::Value::try_from(s).expect("settings serialise"));
-    let file = ClayParamFile {
-        calibration: Some(meta),
-        upsilon: 0.0,
-        mu: 1.0,
-        a_exp: 1.0,
-        cutoff: cutoff_um,
-        wells: WellsConfig::default(),
-        domain_pair: fits.iter().map(|f| DomainPairConfig::from_radial(f.pair, &f.params)).collect(),
-    };
-    format!(
-        "# claymd clay parameters for kaolinite at pH {ph}, calibrated to DLVO (SPEC §3.5).\n# Regenerate with: claymd calibrate --ph {ph} --out DIR\n# Units: µm and 1e-15 J (a_q in 1e-15 J/µm², b_q in 1e-15 J/µm).\n{}",
-        toml::to_string(&file).expect("parameter file serialises")
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn spec_example_numbers_are_reproduced_by_the_radial_function() {
-        // SPEC §11: pH 8 Si–Si at h = 5 nm with γ_sb = 0.8546, σ = 0.01 µm, C6 = 3.3599,
+        // docs/model.md#reference-values: pH 8 Si–Si at h = 5 nm with γ_sb = 0.8546, σ = 0.01 µm, C6 = 3.3599,
         // C3 = 3.2993 gives U = 0.78353e-15 J; core C¹+vertex from h_th = 0.5 nm
         let p = RadialParams {
             gamma_sb: 0.8546,
@@ -370,17 +279,6 @@ mod tests {
         let (u_th, _) = RadialParams { h_th: 0.0, ..p }.eval(0.0005);
         assert!((u_th + 1.6747).abs() < 1e-3, "U(0.5 nm) = {u_th}");
         assert!((p.core_stiffness_n_per_m() - 1.81e4).abs() < 100.0);
-    }
-
-    #[test]
-    fn shipped_presets_equal_what_calibrate_produces() {
-        for (ph, name) in [(4.0, "kaolinite-ph4"), (8.0, "kaolinite-ph8")] {
-            let model = DlvoModel::kaolinite(ph);
-            let s = CalibrationSettings::default();
-            let text = parameter_file(&model, ph, &s, &calibrate(&model, &s), 2.25, "berne-pechukas");
-            let shipped = crate::io::config::CLAY_PRESETS.iter().find(|(n, _)| *n == name).unwrap().1;
-            assert!(text == shipped, "{name} differs from `claymd calibrate --ph {ph}`: regenerate it (see docs/clay.md)");
-        }
     }
 
     #[test]

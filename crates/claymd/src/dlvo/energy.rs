@@ -1,4 +1,4 @@
-//! DLVO energies (SPEC §3.2–3.3).
+//! DLVO energies (docs/model.md#surface-potentials).
 //!
 //! Per unit area of two parallel half-spaces at gap h:
 //! * double layer, linear superposition (Gregory 1975): W = (64 n∞ kT/κ) γ₁γ₂ e^(−κh),
@@ -28,7 +28,7 @@ pub enum Geometry {
 }
 
 impl Geometry {
-    /// The reference geometry of a domain pair (SPEC §3.3).
+    /// The reference geometry of a domain pair (docs/model.md#pair-energies).
     pub fn of(p: DomainPair) -> Geometry {
         match p {
             DomainPair::AfAf | DomainPair::AfSi | DomainPair::SiSi => Geometry::FaceFace,
@@ -42,7 +42,7 @@ impl Geometry {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum EdlModel {
-    /// linear superposition approximation (default, as the targets of SPEC §3.4)
+    /// linear superposition approximation (default, as the targets of docs/model.md#dlvo-reference-values)
     #[default]
     LinearSuperposition,
     /// constant surface potential (diverges to −∞ as h → 0 when ψ₁ ≠ ψ₂)
@@ -76,7 +76,7 @@ pub struct DlvoModel {
 }
 
 impl DlvoModel {
-    /// SPEC §3.4 inputs for kaolinite at a pH: 1 mM, 300 K, ε_r = 78.5, A_H = 3.1e-20 J,
+    /// docs/model.md#dlvo-reference-values inputs for kaolinite at a pH: 1 mM, 300 K, ε_r = 78.5, A_H = 3.1e-20 J,
     /// σ_B = 0.5 nm, a = 1 µm, t = 0.2 µm, linear superposition.
     pub fn kaolinite(ph: f64) -> DlvoModel {
         DlvoModel {
@@ -261,7 +261,7 @@ mod tests {
         assert!((i8_const() - 0.658078).abs() < 1e-6);
     }
 
-    /// SPEC §3.4 table: (pH, pair, primary min U/kT @ nm, barrier U/kT @ nm or None).
+    /// docs/model.md#dlvo-reference-values table: (pH, pair, primary min U/kT @ nm, barrier U/kT @ nm or None).
     #[allow(clippy::type_complexity)]
     #[allow(clippy::approx_constant)] // 6.28 nm is a barrier position, not 2π
     const TABLE: &[(f64, DomainPair, (f64, f64), Option<(f64, f64)>, Option<(f64, f64)>)] = &[
@@ -319,7 +319,7 @@ mod tests {
 
     #[test]
     fn sampled_values_match_the_table_row() {
-        // SPEC §3.4, pH 8 Si–Si: U/kT at h = 0.5, 1, 2, 5, 10, 20, 50, 100, 200 nm
+        // docs/model.md#dlvo-reference-values, pH 8 Si–Si: U/kT at h = 0.5, 1, 2, 5, 10, 20, 50, 100, 200 nm
         let m = DlvoModel::kaolinite(8.0);
         let want = [-2.11e6, -3.35e5, 1.04e5, 1.65e5, 1.07e5, 3.86e4, 1.55e3, -52.3, -15.6];
         for (h, w) in [0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0].iter().zip(want) {

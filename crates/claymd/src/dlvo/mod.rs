@@ -1,4 +1,4 @@
-//! DLVO theory for kaolinite platelets (SPEC §3): electrolyte and Debye length, surface
+//! DLVO theory for kaolinite platelets (docs/model.md#dlvo-theory): electrolyte and Debye length, surface
 //! potentials per domain and pH, interaction energies per unit area (double layer, van der
 //! Waals, Born) and pair energies in the three reference geometries face–face, edge–face and
 //! edge–edge, with their extrema (primary minimum, barrier, secondary minimum).
@@ -33,7 +33,7 @@ pub struct Electrolyte {
 }
 
 impl Default for Electrolyte {
-    /// SPEC §3.1: 1 mM, 300 K, ε_r = 78.5.
+    /// docs/model.md#dlvo-theory: 1 mM, 300 K, ε_r = 78.5.
     fn default() -> Self {
         Electrolyte { concentration_molar: 1e-3, temperature: 300.0, epsilon_r: 78.5 }
     }
@@ -64,7 +64,7 @@ mod tests {
 
     #[test]
     fn debye_lengths_match_spec() {
-        // SPEC §3.1: 30.52 nm (0.1 mM), 9.650 nm (1 mM), 3.051 nm (10 mM), 0.965 nm (100 mM)
+        // docs/model.md#dlvo-theory: 30.52 nm (0.1 mM), 9.650 nm (1 mM), 3.051 nm (10 mM), 0.965 nm (100 mM)
         for (c, l) in [(1e-4, 30.52), (1e-3, 9.650), (1e-2, 3.051), (1e-1, 0.965)] {
             let e = Electrolyte { concentration_molar: c, ..Default::default() };
             let nm = e.debye_length() * 1e9;

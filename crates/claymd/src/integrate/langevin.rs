@@ -1,4 +1,4 @@
-//! Langevin damping / thermostat on translation and rotation (SPEC §6.2):
+//! Langevin damping / thermostat on translation and rotation (docs/model.md#equations-of-motion):
 //! F_L = −(m/τ_t) v + √(2 m kT/(τ_t Δt)) ξ,  τ_L,body = −I ω_body/τ_r + √(2 I kT/(τ_r Δt)) ξ
 //! (per body axis), ξ standard normal. With `random = false` only the drag acts.
 //!

@@ -1,4 +1,4 @@
-//! Rigid-body velocity Verlet in the LAMMPS step order (SPEC §6.2):
+//! Rigid-body velocity Verlet in the LAMMPS step order (docs/model.md#equations-of-motion):
 //! `initial_integrate` (half kick v, L; drift x; rotate q) → forces → `final_integrate`
 //! (half kick v, L). Angular momentum L is kept in the lab frame.
 //!

@@ -1,5 +1,5 @@
 //! Interparticle friction: a Coulomb spring–slider with contact history, active while the
-//! surface gap h ≤ h_f (SPEC §4).
+//! surface gap h ≤ h_f (docs/model.md#friction).
 //!
 //! Per contact the tangential spring ξ is carried from step to step; each step it is brought
 //! into the current tangent plane, incremented by v_t Δt, and the trial force
@@ -193,7 +193,7 @@ pub struct Friction {
     pub ntypes: usize,
     /// tangent-plane update of ξ
     pub update: TangentUpdate,
-    /// include the affine (box-deformation) part of the relative motion (SPEC §4.3)
+    /// include the affine (box-deformation) part of the relative motion (docs/model.md#friction)
     pub affine_slip: bool,
     /// contact point convention
     pub contact_point: ContactPoint,
@@ -207,15 +207,6 @@ impl Friction {
     pub fn law(&self, ki: u32, kj: u32) -> &FrictionLaw {
         &self.laws[ki as usize * self.ntypes + kj as usize]
     }
-}
-
-/// Tangential spring state of one pair of the Verlet list.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct History {
-    /// spring displacement ξ (µm)
-    pub xi: DVec3,
-    /// true while the pair is a frictional contact (h ≤ h_f)
-    pub active: bool,
 }
 
 /// Friction totals of one force evaluation.
@@ -270,23 +261,4 @@ pub struct FrictionStep<'a> {
     pub increment: bool,
     /// particle index whose contact is recorded, and where
     pub trace: Option<(usize, &'a std::sync::Mutex<Option<TraceRecord>>)>,
-}
-
-/// Carry the history of pairs present in both lists over a neighbour-list rebuild. Rows of
-/// both lists are sorted by partner, so a merge per particle finds each pair without hashing.
-pub fn carry_history(old_start: &[u32], old_partner: &[u32], old: &[History], new_start: &[u32], new_partner: &[u32]) -> Vec<History> {
-    let mut out = vec![History::default(); new_partner.len()];
-    let n = new_start.len().saturating_sub(1).min(old_start.len().saturating_sub(1));
-    for i in 0..n {
-        let (mut a, a1) = (old_start[i] as usize, old_start[i + 1] as usize);
-        for b in new_start[i] as usize..new_start[i + 1] as usize {
-            while a < a1 && old_partner[a] < new_partner[b] {
-                a += 1;
-            }
-            if a < a1 && old_partner[a] == new_partner[b] {
-                out[b] = old[a];
-            }
-        }
-    }
-    out
 }

@@ -1,5 +1,5 @@
 //! The Gay-Berne potential for biaxial ellipsoids with LAMMPS `pair_style gayberne` semantics
-//! (SPEC §2.1, §2.4, §2.10; Berardi, Fava & Zannoni; Brown et al., "pair_gayberne_extra").
+//! (docs/model.md#berne-pechukas-geometry, §2.4, §2.10; Berardi, Fava & Zannoni; Brown et al., "pair_gayberne_extra").
 //!
 //! U = U_r(h) η₁₂ χ₁₂ with
 //! * U_r = 4ε(ϱ¹² − ϱ⁶), ϱ = σ/(h + γσ), h = r − σ₁₂, σ₁₂ = [½ r̂ᵀ G⁻¹ r̂]^(−1/2),
@@ -7,7 +7,7 @@
 //! * η₁₂ = [2 s₁ s₂ / det G]^(υ/2), s = (ab + c²)√(ab);
 //! * χ₁₂ = [2 r̂ᵀ B⁻¹ r̂]^μ, B = A₁ᵀE₁A₁ + A₂ᵀE₂A₂, E = diag(ε_a^(−1/μ), ε_b^(−1/μ), ε_c^(−1/μ)).
 //!
-//! Forces and torques are the exact analytic derivatives (SPEC §2.6 with frozen weights), so
+//! Forces and torques are the exact analytic derivatives (docs/model.md#forces-and-torques with frozen weights), so
 //! F = −∇U; they agree with LAMMPS to round-off. Energies are not shifted at the cut-off
 //! (LAMMPS default `pair_modify shift no`).
 
@@ -191,7 +191,7 @@ impl PairInteraction for GayBerne {
     }
 }
 
-/// Berne–Pechukas gap h = r − σ₁₂ between two ellipsoids (SPEC §2.1), µm.
+/// Berne–Pechukas gap h = r − σ₁₂ between two ellipsoids (docs/model.md#berne-pechukas-geometry), µm.
 pub fn bp_gap(gi: &Sym3, gj: &Sym3, r: DVec3) -> f64 {
     BpGeometry::new(gi, gj, r).gap()
 }

@@ -1,5 +1,5 @@
-//! Contact geometry of two ellipsoids: the Berne–Pechukas closest approach (SPEC §2.1) and
-//! the exact signed surface gap (SPEC §2.9).
+//! Contact geometry of two ellipsoids: the Berne–Pechukas closest approach (docs/model.md#berne-pechukas-geometry) and
+//! the exact signed surface gap (docs/model.md#exact-gap).
 //!
 //! For convex bodies with support functions h_k(n) = √(nᵀ G_k n), G_k = R_k S_k² R_kᵀ, the
 //! signed gap is d = max over unit n of f(n) = n·r − h_i(n) − h_j(n) (positive: separation,

@@ -10,10 +10,11 @@ pub mod clay;
 pub mod friction;
 pub mod gay_berne;
 pub mod geometry;
+pub mod model;
 
 use crate::math::{DVec3, Quat};
 use crate::neighbor::NeighborList;
-use crate::system::System;
+use crate::system::{ContactHistory, Spring, System};
 use rayon::prelude::*;
 
 pub use gay_berne::GayBerne;
@@ -36,7 +37,7 @@ pub struct PairTerms {
     pub contact: Option<Contact>,
 }
 
-/// Contact geometry of a pair (SPEC §2.1): gap, normal and the arms from the centres to the
+/// Contact geometry of a pair (docs/model.md#berne-pechukas-geometry): gap, normal and the arms from the centres to the
 /// contact points x_a (on i), x_b (on j) and x_c.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Contact {
@@ -80,7 +81,7 @@ pub struct PairSums {
     pub interacting: u64,
     /// summed association weights (ff, ef, ee)
     pub assoc: [f64; 3],
-    /// Σ_pairs |F_ij|, the denominator of the unbalanced-force ratio (SPEC §7.4)
+    /// Σ_pairs |F_ij|, the denominator of the unbalanced-force ratio (docs/model.md#equilibrium-criteria)
     pub force_sum: f64,
     /// largest overlap max(−h, 0) over pairs with a contact geometry (µm)
     pub max_overlap: f64,
@@ -113,7 +114,7 @@ struct Slot {
 }
 
 /// Reusable buffers of the force loop (no allocation per step once sized).
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub struct ForceWork<S> {
     /// per-particle sites of the last evaluation
     pub sites: Vec<S>,
@@ -131,7 +132,7 @@ struct Ctx<'a, I: PairInteraction> {
     friction: Option<&'a friction::FrictionStep<'a>>,
 }
 
-/// Apply the spring–slider of one pair to its terms (SPEC §4.1, §4.3).
+/// Apply the spring–slider of one pair to its terms (docs/model.md#friction, §4.3).
 #[inline(always)]
 fn apply_friction(
     fs: &friction::FrictionStep<'_>,
@@ -140,7 +141,7 @@ fn apply_friction(
     j: usize,
     r: DVec3,
     t: &mut PairTerms,
-    hist: &mut friction::History,
+    hist: &mut Spring,
     sums: &mut friction::FrictionSums,
 ) {
     let p = &sys.particles;
@@ -148,12 +149,12 @@ fn apply_friction(
     let Some(c) = t.contact.filter(|c| c.h <= law.h_f) else {
         if hist.active {
             sums.dissipated += 0.5 * law.k_t * hist.xi.length_squared();
-            *hist = friction::History::default();
+            *hist = Spring::default();
         }
         return;
     };
     if !hist.active {
-        *hist = friction::History { xi: DVec3::ZERO, active: true };
+        *hist = Spring { xi: DVec3::ZERO, active: true };
     }
     let n = c.normal;
     let ((vi, wi), (vj, wj)) = (fs.kinematics[i], fs.kinematics[j]);
@@ -202,7 +203,7 @@ fn first_pass<I: PairInteraction>(
     hi: usize,
     slots: &mut [Slot],
     own: &mut [(DVec3, DVec3)],
-    hist: &mut [friction::History],
+    hist: &mut [Spring],
     rows: &mut [u32],
 ) -> PairSums {
     if hi - lo > GRAIN {
@@ -236,7 +237,7 @@ fn first_pass<I: PairInteraction>(
                 if h.active {
                     let law = fs.friction.law(ki, p.kind[j]);
                     sums.friction.dissipated += 0.5 * law.k_t * h.xi.length_squared();
-                    *h = friction::History::default();
+                    *h = Spring::default();
                 }
             }
             match pair {
@@ -283,7 +284,7 @@ pub fn compute_forces<I: PairInteraction>(
     sys: &mut System,
     nl: &NeighborList,
     work: &mut ForceWork<I::Site>,
-    friction: Option<(&friction::FrictionStep<'_>, &mut [friction::History], &mut [u32])>,
+    friction: Option<(&friction::FrictionStep<'_>, &mut ContactHistory)>,
 ) -> PairSums {
     let n = sys.len();
     {
@@ -295,7 +296,8 @@ pub fn compute_forces<I: PairInteraction>(
     work.own.resize(n, (DVec3::ZERO, DVec3::ZERO));
     let sums = {
         let (fs, hist, rows) = match friction {
-            Some((fs, h, rows)) => {
+            Some((fs, history)) => {
+                let (h, rows) = history.parts_mut();
                 assert_eq!(h.len(), nl.pairs(), "friction history aligned with the neighbour list");
                 assert_eq!(rows.len(), n, "one contact count per particle");
                 (Some(fs), h, rows)

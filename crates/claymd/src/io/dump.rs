@@ -11,19 +11,145 @@ use std::path::{Path, PathBuf};
 /// Default columns: `id type x y z quatw quati quatj quatk shapex shapey shapez`.
 pub const DEFAULT_COLUMNS: &[&str] = &["id", "type", "x", "y", "z", "quatw", "quati", "quatj", "quatk", "shapex", "shapey", "shapez"];
 
+/// A `dump custom` column claymd writes, named as LAMMPS names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DumpColumn {
+    /// particle id
+    Id,
+    /// particle type (from 1)
+    Type,
+    /// wrapped position component (µm)
+    X(usize),
+    /// unwrapped position component (µm)
+    Unwrapped(usize),
+    /// image count
+    Image(usize),
+    /// quaternion component w, i, j, k
+    Quat(usize),
+    /// full axis (diameter) along body x, y, z (µm), as LAMMPS writes `shapex` …
+    Shape(usize),
+    /// velocity component (µm/µs)
+    V(usize),
+    /// force component (1e-9 N)
+    F(usize),
+    /// torque component (1e-15 J)
+    Torque(usize),
+    /// angular momentum component (pg µm²/µs)
+    Angmom(usize),
+    /// mass (pg)
+    Mass,
+}
+
+impl DumpColumn {
+    /// Every column, in the order `docs/outputs.md` lists them.
+    pub const ALL: [DumpColumn; 31] = {
+        use DumpColumn::*;
+        [
+            Id,
+            Type,
+            X(0),
+            X(1),
+            X(2),
+            Unwrapped(0),
+            Unwrapped(1),
+            Unwrapped(2),
+            Image(0),
+            Image(1),
+            Image(2),
+            Quat(0),
+            Quat(1),
+            Quat(2),
+            Quat(3),
+            Shape(0),
+            Shape(1),
+            Shape(2),
+            V(0),
+            V(1),
+            V(2),
+            F(0),
+            F(1),
+            F(2),
+            Torque(0),
+            Torque(1),
+            Torque(2),
+            Angmom(0),
+            Angmom(1),
+            Angmom(2),
+            Mass,
+        ]
+    };
+
+    /// The LAMMPS name (`id`, `xu`, `quatw`, `tqx`, …).
+    pub fn name(self) -> &'static str {
+        const XYZ: [[&str; 3]; 8] = [
+            ["x", "y", "z"],
+            ["xu", "yu", "zu"],
+            ["ix", "iy", "iz"],
+            ["shapex", "shapey", "shapez"],
+            ["vx", "vy", "vz"],
+            ["fx", "fy", "fz"],
+            ["tqx", "tqy", "tqz"],
+            ["angmomx", "angmomy", "angmomz"],
+        ];
+        match self {
+            DumpColumn::Id => "id",
+            DumpColumn::Type => "type",
+            DumpColumn::X(a) => XYZ[0][a],
+            DumpColumn::Unwrapped(a) => XYZ[1][a],
+            DumpColumn::Image(a) => XYZ[2][a],
+            DumpColumn::Quat(a) => ["quatw", "quati", "quatj", "quatk"][a],
+            DumpColumn::Shape(a) => XYZ[3][a],
+            DumpColumn::V(a) => XYZ[4][a],
+            DumpColumn::F(a) => XYZ[5][a],
+            DumpColumn::Torque(a) => XYZ[6][a],
+            DumpColumn::Angmom(a) => XYZ[7][a],
+            DumpColumn::Mass => "mass",
+        }
+    }
+
+    /// The column of a LAMMPS name, if claymd writes it.
+    pub fn parse(name: &str) -> Option<DumpColumn> {
+        DumpColumn::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// Append the value of particle `k` to `out`.
+    fn write(self, sys: &System, k: usize, out: &mut String) {
+        let p = &sys.particles;
+        match self {
+            DumpColumn::Id => out.push_str(&p.id[k].to_string()),
+            DumpColumn::Type => out.push_str(&(p.kind[k] + 1).to_string()),
+            DumpColumn::X(a) => fmt_f64(p.x[k][a], out),
+            DumpColumn::Unwrapped(a) => fmt_f64(sys.unwrapped(k)[a], out),
+            DumpColumn::Image(a) => out.push_str(&p.image[k][a].to_string()),
+            DumpColumn::Quat(a) => fmt_f64([p.q[k].w, p.q[k].x, p.q[k].y, p.q[k].z][a], out),
+            DumpColumn::Shape(a) => fmt_f64(2.0 * sys.species[p.kind[k] as usize].radii[a], out),
+            DumpColumn::V(a) => fmt_f64(p.v[k][a], out),
+            DumpColumn::F(a) => fmt_f64(p.f[k][a], out),
+            DumpColumn::Torque(a) => fmt_f64(p.torque[k][a], out),
+            DumpColumn::Angmom(a) => fmt_f64(p.angmom[k][a], out),
+            DumpColumn::Mass => fmt_f64(sys.species[p.kind[k] as usize].mass, out),
+        }
+    }
+}
+
 /// Appending dump writer; each frame is flushed when written.
 pub struct DumpWriter {
     path: PathBuf,
     file: std::io::BufWriter<std::fs::File>,
-    columns: Vec<String>,
+    columns: Vec<DumpColumn>,
     line: String,
 }
 
 impl DumpWriter {
     /// Open for appending (the file is created when missing).
-    pub fn open(path: &Path, columns: &[String]) -> Result<Self> {
+    pub fn open(path: &Path, columns: &[DumpColumn]) -> Result<Self> {
         let f = std::fs::OpenOptions::new().create(true).append(true).open(path).map_err(|e| Error::io(path, e))?;
         Ok(DumpWriter { path: path.to_path_buf(), file: std::io::BufWriter::new(f), columns: columns.to_vec(), line: String::new() })
+    }
+
+    /// The file written.
+    pub fn path(&self) -> &Path {
+        &self.path
     }
 
     /// Write one frame and flush it.
@@ -38,54 +164,18 @@ impl DumpWriter {
             head.push('\n');
         }
         head.push_str("ITEM: ATOMS ");
-        head.push_str(&self.columns.join(" "));
+        head.push_str(&self.columns.iter().map(|c| c.name()).collect::<Vec<_>>().join(" "));
         head.push('\n');
         let path = self.path.clone();
         let io = |e| Error::io(&path, e);
         self.file.write_all(head.as_bytes()).map_err(io)?;
         for k in 0..p.len() {
-            let s = &sys.species[p.kind[k] as usize];
             self.line.clear();
             for (c, col) in self.columns.iter().enumerate() {
                 if c > 0 {
                     self.line.push(' ');
                 }
-                let l = &mut self.line;
-                let unwrapped = |a: usize| p.x[k][a] + p.image[k][a] as f64 * sys.domain.len[a];
-                match col.as_str() {
-                    "id" => l.push_str(&p.id[k].to_string()),
-                    "type" => l.push_str(&(p.kind[k] + 1).to_string()),
-                    "x" => fmt_f64(p.x[k].x, l),
-                    "y" => fmt_f64(p.x[k].y, l),
-                    "z" => fmt_f64(p.x[k].z, l),
-                    "xu" => fmt_f64(unwrapped(0), l),
-                    "yu" => fmt_f64(unwrapped(1), l),
-                    "zu" => fmt_f64(unwrapped(2), l),
-                    "ix" => l.push_str(&p.image[k][0].to_string()),
-                    "iy" => l.push_str(&p.image[k][1].to_string()),
-                    "iz" => l.push_str(&p.image[k][2].to_string()),
-                    "quatw" => fmt_f64(p.q[k].w, l),
-                    "quati" => fmt_f64(p.q[k].x, l),
-                    "quatj" => fmt_f64(p.q[k].y, l),
-                    "quatk" => fmt_f64(p.q[k].z, l),
-                    "shapex" => fmt_f64(2.0 * s.radii.x, l),
-                    "shapey" => fmt_f64(2.0 * s.radii.y, l),
-                    "shapez" => fmt_f64(2.0 * s.radii.z, l),
-                    "vx" => fmt_f64(p.v[k].x, l),
-                    "vy" => fmt_f64(p.v[k].y, l),
-                    "vz" => fmt_f64(p.v[k].z, l),
-                    "fx" => fmt_f64(p.f[k].x, l),
-                    "fy" => fmt_f64(p.f[k].y, l),
-                    "fz" => fmt_f64(p.f[k].z, l),
-                    "tqx" => fmt_f64(p.torque[k].x, l),
-                    "tqy" => fmt_f64(p.torque[k].y, l),
-                    "tqz" => fmt_f64(p.torque[k].z, l),
-                    "angmomx" => fmt_f64(p.angmom[k].x, l),
-                    "angmomy" => fmt_f64(p.angmom[k].y, l),
-                    "angmomz" => fmt_f64(p.angmom[k].z, l),
-                    "mass" => fmt_f64(s.mass, l),
-                    other => unreachable!("dump column {other} passed validation"),
-                }
+                col.write(sys, k, &mut self.line);
             }
             self.line.push('\n');
             self.file.write_all(self.line.as_bytes()).map_err(io)?;

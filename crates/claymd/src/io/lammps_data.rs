@@ -333,14 +333,20 @@ mod tests {
     fn write_then_read_round_trips_bitwise() {
         use rand::SeedableRng;
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
-        let mut sys = crate::protocol::prepare::lattice(
-            [3, 3, 3],
-            2.05,
-            Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6),
-            crate::protocol::prepare::Orientation::Random,
-            &mut rng,
-        );
-        crate::protocol::prepare::assign_velocities(&mut sys, 300.0, &mut rng);
+        use rand::Rng;
+        let mut p = crate::system::Particles::default();
+        for k in 0..27 {
+            let x = DVec3::new((k % 3) as f64, ((k / 3) % 3) as f64, (k / 9) as f64) * 2.05;
+            p.push(k as u64 + 1, 0, x, crate::math::random_orientation(&mut rng));
+            p.v[k] = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5) * 1e-3;
+        }
+        let mut sys = System {
+            particles: p,
+            species: vec![Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)],
+            domain: crate::system::Domain::new(DVec3::ZERO, DVec3::splat(3.0 * 2.05)),
+            step: 0,
+            time: 0.0,
+        };
         sys.particles.angmom[3] = DVec3::new(1e-3, -2e-4, 0.1);
         let text = write(&sys, "test");
         let back = parse(&text, Path::new("mem.data")).unwrap();

@@ -1,11 +1,14 @@
-//! Input and output: configuration, LAMMPS data and dump files, CSV curves, checkpoints.
+//! File formats: LAMMPS data and dump files, the CSV outputs (thermo, curves, trace), the
+//! checkpoint framing, provenance records and atomic writes.
 
 pub mod checkpoint;
-pub mod config;
+pub mod csv;
+pub mod curves;
 pub mod dump;
 pub mod lammps_data;
 pub mod provenance;
 pub mod thermo;
+pub mod trace;
 
 use crate::error::{Error, Result};
 use std::io::Write;

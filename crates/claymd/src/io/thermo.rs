@@ -1,142 +1,88 @@
-//! `thermo.csv`: one row of observables per output step, flushed as the run goes.
-//! Column units are documented in `docs/outputs.md`.
+//! `thermo.csv`: one row of observables per output step, flushed as the run goes. The
+//! columns are declared once in [`COLUMNS`]; `docs/outputs.md` documents them.
 
 use crate::analysis::Thermo;
-use crate::error::{Error, Result};
-use crate::io::fmt_f64;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use crate::error::Result;
+use crate::io::csv::{header, Cell, Column, CsvAppender};
+use std::path::Path;
 
-/// Column names of `thermo.csv`, in order.
-pub const COLUMNS: &[&str] = &[
-    "step",
-    "time",
-    "pe",
-    "ke_trans",
-    "ke_rot",
-    "etotal",
-    "temperature",
-    "press",
-    "pxx",
-    "pyy",
-    "pzz",
-    "pxy",
-    "pxz",
-    "pyz",
-    "p_asym",
-    "lx",
-    "ly",
-    "lz",
-    "volume",
-    "void_ratio",
-    "phi_xx",
-    "phi_yy",
-    "phi_zz",
-    "phi_xy",
-    "phi_xz",
-    "phi_yz",
-    "phi_1",
-    "phi_2",
-    "phi_3",
-    "ff",
-    "ef",
-    "ee",
-    "coordination",
-    "contacts",
-    "sliding_fraction",
-    "mobilised",
-    "e_spring",
-    "w_friction",
-    "w_damping",
-    "w_box",
-    "econserved",
-    "inertial_number",
-    "pairs",
-    "neigh_builds",
+macro_rules! f {
+    ($name:literal, $unit:literal, |$t:ident| $e:expr) => {
+        Column { name: $name, unit: $unit, value: |$t: &Thermo| Cell::F($e) }
+    };
+}
+macro_rules! u {
+    ($name:literal, |$t:ident| $e:expr) => {
+        Column { name: $name, unit: "", value: |$t: &Thermo| Cell::U($e) }
+    };
+}
+
+/// The columns of `thermo.csv`, in order.
+pub const COLUMNS: &[Column<Thermo>] = &[
+    u!("step", |t| t.step),
+    f!("time", "µs", |t| t.time),
+    f!("pe", "1e-15 J", |t| t.pe),
+    f!("ke_trans", "1e-15 J", |t| t.ke_trans),
+    f!("ke_rot", "1e-15 J", |t| t.ke_rot),
+    f!("etotal", "1e-15 J", |t| t.pe + t.ke_trans + t.ke_rot),
+    f!("temperature", "K", |t| t.temperature),
+    f!("press", "kPa", |t| (t.pressure.xx + t.pressure.yy + t.pressure.zz) / 3.0),
+    f!("pxx", "kPa", |t| t.pressure.xx),
+    f!("pyy", "kPa", |t| t.pressure.yy),
+    f!("pzz", "kPa", |t| t.pressure.zz),
+    f!("pxy", "kPa", |t| t.pressure.xy),
+    f!("pxz", "kPa", |t| t.pressure.xz),
+    f!("pyz", "kPa", |t| t.pressure.yz),
+    f!("p_asym", "kPa", |t| t.p_asym),
+    f!("lx", "µm", |t| t.len.x),
+    f!("ly", "µm", |t| t.len.y),
+    f!("lz", "µm", |t| t.len.z),
+    f!("volume", "µm³", |t| t.volume),
+    f!("void_ratio", "", |t| t.void_ratio),
+    f!("phi_xx", "", |t| t.fabric.xx),
+    f!("phi_yy", "", |t| t.fabric.yy),
+    f!("phi_zz", "", |t| t.fabric.zz),
+    f!("phi_xy", "", |t| t.fabric.xy),
+    f!("phi_xz", "", |t| t.fabric.xz),
+    f!("phi_yz", "", |t| t.fabric.yz),
+    f!("phi_1", "", |t| t.fabric_eig[0]),
+    f!("phi_2", "", |t| t.fabric_eig[1]),
+    f!("phi_3", "", |t| t.fabric_eig[2]),
+    f!("ff", "", |t| t.assoc[0]),
+    f!("ef", "", |t| t.assoc[1]),
+    f!("ee", "", |t| t.assoc[2]),
+    f!("coordination", "", |t| t.coordination),
+    u!("contacts", |t| t.contacts),
+    f!("sliding_fraction", "", |t| t.sliding_fraction),
+    f!("mobilised", "", |t| t.mobilised),
+    f!("e_spring", "1e-15 J", |t| t.e_spring),
+    f!("w_friction", "1e-15 J", |t| t.w_friction),
+    f!("w_damping", "1e-15 J", |t| t.w_damping),
+    f!("w_box", "1e-15 J", |t| t.w_box),
+    // kinetic + potential + spring + dissipated (friction, damping) − box work
+    f!("econserved", "1e-15 J", |t| t.pe + t.ke_trans + t.ke_rot + t.e_spring + t.w_friction + t.w_damping - t.w_box),
+    f!("inertial_number", "", |t| t.inertial_number),
+    u!("pairs", |t| t.pairs),
+    u!("neigh_builds", |t| t.neigh_builds),
 ];
 
-/// Appending CSV writer for thermo rows.
-pub struct ThermoWriter {
-    path: PathBuf,
-    file: std::fs::File,
-    line: String,
-}
+/// Appending writer of `thermo.csv`.
+pub struct ThermoWriter(CsvAppender);
 
 impl ThermoWriter {
     /// Open for appending, writing the header when the file is new or empty.
     pub fn open(path: &Path) -> Result<Self> {
-        let mut file = std::fs::OpenOptions::new().create(true).append(true).open(path).map_err(|e| Error::io(path, e))?;
-        let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
-        if len == 0 {
-            writeln!(file, "{}", COLUMNS.join(",")).map_err(|e| Error::io(path, e))?;
-        }
-        Ok(ThermoWriter { path: path.to_path_buf(), file, line: String::new() })
+        Ok(ThermoWriter(CsvAppender::open(path, &header(COLUMNS))?))
     }
 
-    /// Append one row (written with a single system call, so a kill leaves whole rows).
-    pub fn write(&mut self, t: &Thermo, neigh_builds: u64) -> Result<()> {
-        let l = &mut self.line;
-        l.clear();
-        l.push_str(&t.step.to_string());
-        let p = &t.pressure;
-        let vals = [
-            t.time,
-            t.pe,
-            t.ke_trans,
-            t.ke_rot,
-            t.pe + t.ke_trans + t.ke_rot,
-            t.temperature,
-            (p.xx + p.yy + p.zz) / 3.0,
-            p.xx,
-            p.yy,
-            p.zz,
-            p.xy,
-            p.xz,
-            p.yz,
-            t.p_asym,
-            t.len.x,
-            t.len.y,
-            t.len.z,
-            t.volume,
-            t.void_ratio,
-            t.fabric.xx,
-            t.fabric.yy,
-            t.fabric.zz,
-            t.fabric.xy,
-            t.fabric.xz,
-            t.fabric.yz,
-            t.fabric_eig[0],
-            t.fabric_eig[1],
-            t.fabric_eig[2],
-            t.assoc[0],
-            t.assoc[1],
-            t.assoc[2],
-            t.coordination,
-        ];
-        for v in vals {
-            l.push(',');
-            fmt_f64(v, l);
-        }
-        l.push(',');
-        l.push_str(&t.contacts.to_string());
-        let ledger = [
-            t.sliding_fraction,
-            t.mobilised,
-            t.e_spring,
-            t.w_friction,
-            t.w_damping,
-            t.w_box,
-            // kinetic + potential + spring + dissipated (friction, damping) − box work
-            t.pe + t.ke_trans + t.ke_rot + t.e_spring + t.w_friction + t.w_damping - t.w_box,
-            t.inertial_number,
-        ];
-        let vals = ledger;
-        for v in vals {
-            l.push(',');
-            fmt_f64(v, l);
-        }
-        l.push_str(&format!(",{},{}\n", t.pairs, neigh_builds));
-        self.file.write_all(l.as_bytes()).map_err(|e| Error::io(&self.path, e))
+    /// The file written.
+    pub fn path(&self) -> &Path {
+        self.0.path()
+    }
+
+    /// Append one row.
+    pub fn write(&mut self, t: &Thermo) -> Result<()> {
+        self.0.append(COLUMNS, t)
     }
 }
 
@@ -151,11 +97,11 @@ mod tests {
         let path = dir.join("thermo.csv");
         let _ = std::fs::remove_file(&path);
         let mut w = ThermoWriter::open(&path).unwrap();
-        w.write(&Thermo::default(), 3).unwrap();
+        w.write(&Thermo { neigh_builds: 3, ..Thermo::default() }).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-        assert_eq!(header, COLUMNS);
+        assert_eq!(header, COLUMNS.iter().map(|c| c.name).collect::<Vec<_>>());
         let row: Vec<&str> = lines.next().unwrap().split(',').collect();
         assert_eq!(row.len(), header.len(), "row and header differ in length");
         assert_eq!(row[header.iter().position(|&h| h == "neigh_builds").unwrap()], "3");

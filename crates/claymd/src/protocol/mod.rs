@@ -1,4 +1,15 @@
-//! Protocols: sample preparation and the run loop.
+//! Protocols: the checked plan of a run, sample preparation, the step, the stage schedule and
+//! its criteria, the saved run state, and the driver that wires the outputs.
 
+pub mod driver;
+pub mod plan;
 pub mod prepare;
-pub mod runner;
+pub mod simulation;
+pub mod stage;
+pub mod state;
+
+pub use driver::{files, Driver, RunSummary, StopReason};
+pub use plan::{Motion, OutputPlan, Plan, Target, TracePlan};
+pub use simulation::{Ledger, Simulation};
+pub use stage::{Equilibrium, StageState, WindowSample};
+pub use state::RunState;

@@ -1,4 +1,4 @@
-//! Sample preparation (SPEC §7.1): simple-cubic lattice, uniformly random orientations,
+//! Sample preparation (docs/model.md#protocol): simple-cubic lattice, uniformly random orientations,
 //! Gaussian velocities at a temperature with zero total momentum, and the start-up check
 //! for coincident or grossly interpenetrating particles.
 
@@ -11,14 +11,7 @@ use crate::units;
 use rand::Rng;
 use rand_distr::StandardNormal;
 
-/// Uniformly random rotation (Shoemake): q = (√(1−u₁) sin 2πu₂, √(1−u₁) cos 2πu₂,
-/// √u₁ sin 2πu₃, √u₁ cos 2πu₃).
-pub fn random_orientation<R: Rng>(rng: &mut R) -> Quat {
-    let (u1, u2, u3): (f64, f64, f64) = (rng.gen(), rng.gen(), rng.gen());
-    let tau = std::f64::consts::TAU;
-    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
-    Quat::new(a * (tau * u2).sin(), a * (tau * u2).cos(), b * (tau * u3).sin(), b * (tau * u3).cos())
-}
+pub use crate::math::random_orientation;
 
 /// Orientation of lattice particles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]

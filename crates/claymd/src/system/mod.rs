@@ -1,9 +1,11 @@
-//! The simulated system: particles, species, periodic box and clock.
+//! The simulated system: particles, species, periodic box, clock and contact history.
 
+pub mod contacts;
 pub mod domain;
 pub mod particles;
 pub mod species;
 
+pub use contacts::{ContactHistory, ContactRecord, Spring};
 pub use domain::Domain;
 pub use particles::Particles;
 pub use species::Species;
@@ -27,6 +29,12 @@ pub struct System {
 }
 
 impl System {
+    /// Unwrapped position of particle k, x + image · L (µm).
+    pub fn unwrapped(&self, k: usize) -> DVec3 {
+        let p = &self.particles;
+        p.x[k] + DVec3::new(p.image[k][0] as f64, p.image[k][1] as f64, p.image[k][2] as f64) * self.domain.len
+    }
+
     /// Number of particles.
     pub fn len(&self) -> usize {
         self.particles.len()

@@ -18,7 +18,7 @@ pub struct Species {
 
 impl Species {
     /// Species from semi-axes and density; mass and inertia of a solid ellipsoid
-    /// (as LAMMPS `fix nve/asphere`, SPEC §0).
+    /// (as LAMMPS `fix nve/asphere`, docs/model.md#units-and-constants).
     pub fn new(radii: DVec3, density: f64) -> Self {
         let volume = 4.0 / 3.0 * std::f64::consts::PI * radii.x * radii.y * radii.z;
         let mass = density * volume;
@@ -56,7 +56,7 @@ mod tests {
 
     #[test]
     fn kaolinite_platelet_mass_and_inertia_match_spec() {
-        // SPEC §0: m = 1.08909e-15 kg, Ix = 2.19995e-28, Iz = 4.35634e-28 kg m²
+        // docs/model.md#units-and-constants: m = 1.08909e-15 kg, Ix = 2.19995e-28, Iz = 4.35634e-28 kg m²
         let s = Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6);
         assert!((s.mass - 1.08909).abs() < 1e-5);
         // kg m² = 1e15 pg * 1e12 µm² → 1e27 internal

@@ -1,4 +1,4 @@
-//! The three-domain clay potential (Nakamichi model, SPEC §2; reference code
+//! The three-domain clay potential (Nakamichi model, docs/model.md#the-clay-potential; reference code
 //! `yn521/LAMMPS_ASPHERE_YN@ver3.7`): a Gay-Berne-based pair energy
 //!
 //! U = η₁₂ χ₁₂ u_gb,  u_gb = w_i w_j U_{αβ}(h) + w_i(1−w_j) U_{αE}(h) + (1−w_i)w_j U_{Eβ}(h)
@@ -11,16 +11,20 @@
 //! the η, χ orientation factors of Gay-Berne (§2.4). The pair is skipped beyond the centre
 //! cut-off r_c or when h > r_c − d_e, d_e = (a_i + b_i + a_j + b_j)/2 (§2.7).
 //!
-//! Forces: `exact` gives F = −∇U and τ = −∂U/∂θ (SPEC §2.6, conservative); `reference`
+//! Forces: `exact` gives F = −∇U and τ = −∂U/∂θ (docs/model.md#forces-and-torques, conservative); `reference`
 //! reproduces the reference code, whose weight terms are F_w = −ηχV/r² and
 //! τ_k,w = (ηχ/r³) V × (G_k κ) with V = Σ_k (∂u/∂w_k) w'(c_k)(n_k − c_k r̂) (non-conservative).
 
 use super::geometry::{exact_gap, BpGeometry};
 use super::{PairInteraction, PairTerms};
-use crate::dlvo::calibrate::RadialParams;
-use crate::dlvo::surfaces::{Domain, DomainPair};
 use crate::math::{DVec3, Quat, Sym3};
 use serde::{Deserialize, Serialize};
+
+pub mod domain;
+pub mod radial;
+
+pub use domain::{Domain, DomainPair};
+pub use radial::RadialParams;
 
 /// Force and torque model.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -29,7 +33,7 @@ pub enum ForceModel {
     /// exact derivatives of U (conservative; default)
     #[default]
     Exact,
-    /// the reference implementation's weight-term forces and torques (SPEC §2.6 fidelity model)
+    /// the reference implementation's weight-term forces and torques (docs/model.md#forces-and-torques fidelity model)
     Reference,
 }
 
@@ -40,7 +44,7 @@ pub enum GapModel {
     /// Berne–Pechukas h = r − σ₁₂ (as the paper; default)
     #[default]
     BernePechukas,
-    /// exact signed surface gap of the two ellipsoids (SPEC §2.9; weights stay the centre-line
+    /// exact signed surface gap of the two ellipsoids (docs/model.md#exact-gap; weights stay the centre-line
     /// weights, so U stays continuous); every pair inside the centre cut-off is solved for
     Exact,
 }

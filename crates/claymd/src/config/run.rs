@@ -1,0 +1,101 @@
+//! From a configuration to a running [`Driver`]: the initial particles (data file, lattice or
+//! another run's end state), the plan, and the resumption of a run from its checkpoint.
+
+use super::LoadedConfig;
+use crate::error::{Error, Result};
+use crate::io::lammps_data;
+use crate::io::provenance::Provenance;
+use crate::neighbor::NeighborList;
+use crate::protocol::prepare;
+use crate::protocol::{files, Driver, Plan, RunState};
+use crate::system::{Species, System};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::path::Path;
+
+impl LoadedConfig {
+    /// The initial particles: another run's end state (`stage[0].from`, its clock restarted
+    /// at 0), a LAMMPS data file or a lattice; then the initial velocities.
+    pub fn initial_system(&self) -> Result<System> {
+        let c = &self.config;
+        if let Some(dir) = self.from_path() {
+            let path = dir.join(files::CHECKPOINT);
+            if !path.is_file() {
+                return Err(Error::Protocol(format!("stage[0].from = {}: no run there (no {})", dir.display(), files::CHECKPOINT)));
+            }
+            let saved = RunState::read(&path)?;
+            if !run_complete(&dir)? {
+                return Err(Error::Protocol(format!(
+                    "stage[0].from = {}: that run has not finished; finish it (claymd resume) before branching from it",
+                    dir.display()
+                )));
+            }
+            let mut sys = saved.system;
+            sys.step = 0;
+            sys.time = 0.0;
+            return Ok(sys);
+        }
+        let mut sys = match (self.data_path(), &c.system.lattice) {
+            (Some(path), _) => lammps_data::read(&path)?,
+            (None, Some(l)) => {
+                let radii = 0.5 * crate::math::DVec3::from_array(l.diameters);
+                let mut rng = Xoshiro256PlusPlus::seed_from_u64(l.seed);
+                prepare::lattice(l.n, l.spacing, Species::new(radii, l.density), l.orientation, &mut rng)
+            }
+            (None, None) => return Err(Error::Protocol("[system]: give `data` or `[system.lattice]`".into())),
+        };
+        if let Some(v) = &c.system.velocity {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(v.seed);
+            prepare::assign_velocities(&mut sys, v.temperature, &mut rng);
+        }
+        Ok(sys)
+    }
+
+    /// The initial particles and the checked plan for them.
+    pub fn prepare(&self) -> Result<(Plan, System)> {
+        let system = self.initial_system()?;
+        let plan = self.plan(&system)?;
+        Ok((plan, system))
+    }
+
+    /// Everything `claymd validate` checks: the file, the particles, the plan, and that no two
+    /// particles overlap (a neighbour list is built; no forces are computed). Returns the plan
+    /// and the particles.
+    pub fn check(&self) -> Result<(Plan, System)> {
+        let (plan, mut system) = self.prepare()?;
+        let mut nl = NeighborList::new(plan.model.cutoff(), plan.skin);
+        nl.build(&mut system)?;
+        prepare::check_overlaps(&system, &nl)?;
+        Ok((plan, system))
+    }
+
+    /// Start this run in `out_dir` (refused if it holds a run, unless `force`).
+    pub fn start(&self, out_dir: &Path, force: bool, provenance: &Provenance) -> Result<Driver> {
+        let (plan, system) = self.prepare()?;
+        Driver::start(plan, system, out_dir, force, provenance)
+    }
+}
+
+/// Continue the run in `out_dir` from its checkpoint; `steps` replaces `run.steps` of a plain run.
+pub fn resume(out_dir: &Path, steps: Option<u64>) -> Result<Driver> {
+    let path = out_dir.join(files::CHECKPOINT);
+    let saved = RunState::read(&path)?;
+    let lc = LoadedConfig::from_str(&saved.config_toml, &path.display().to_string(), out_dir, "resume", &[])?;
+    let plan = lc.plan(&saved.system)?;
+    Driver::resume(plan, saved, out_dir, steps)
+}
+
+/// Whether the run in `dir` has finished: its checkpoint is at the last step of `run.steps`,
+/// or past the last target of its stage schedule. A folder without a checkpoint is not.
+pub fn run_complete(dir: &Path) -> Result<bool> {
+    let path = dir.join(files::CHECKPOINT);
+    if !path.exists() {
+        return Ok(false);
+    }
+    let saved = RunState::read(&path)?;
+    let lc = LoadedConfig::from_str(&saved.config_toml, &path.display().to_string(), dir, "check", &[])?;
+    Ok(match &saved.stage {
+        Some(st) if !lc.config.stage.is_empty() => st.target >= super::plan::targets(&lc.config).len(),
+        _ => saved.system.step >= lc.config.run.steps,
+    })
+}

@@ -1,0 +1,84 @@
+//! The interaction a run uses, chosen once from the plan: an enum over the pair potentials,
+//! so the force loop is monomorphised per variant (no virtual call per pair).
+
+use super::clay::{Clay, ClaySite, DomainPair};
+use super::gay_berne::{GayBerne, GbSite};
+use super::{compute_forces, friction::FrictionStep, ForceWork, PairSums};
+use crate::neighbor::NeighborList;
+use crate::system::{ContactHistory, Species, System};
+
+/// The pair interaction of a run, with its force-loop buffers.
+#[derive(Clone)]
+pub enum Model {
+    /// LAMMPS-compatible Gay-Berne
+    GayBerne {
+        /// the potential
+        pot: GayBerne,
+        /// force-loop buffers
+        work: ForceWork<GbSite>,
+    },
+    /// the three-domain clay potential
+    Clay {
+        /// the potential (boxed: its parameter tables make it much larger than the others)
+        pot: Box<Clay>,
+        /// force-loop buffers
+        work: ForceWork<ClaySite>,
+    },
+}
+
+impl Model {
+    /// The Gay-Berne interaction.
+    pub fn gay_berne(pot: GayBerne) -> Model {
+        Model::GayBerne { pot, work: ForceWork::default() }
+    }
+
+    /// The clay interaction.
+    pub fn clay(pot: Clay) -> Model {
+        Model::Clay { pot: Box::new(pot), work: ForceWork::default() }
+    }
+
+    /// Largest centre–centre cut-off (µm).
+    pub fn cutoff(&self) -> f64 {
+        match self {
+            Model::GayBerne { pot, .. } => pot.cutoff_distance(),
+            Model::Clay { pot, .. } => pot.params().cutoff,
+        }
+    }
+
+    /// Pair forces and torques into the system, with friction (and its contact history) when given.
+    pub fn compute(&mut self, sys: &mut System, nl: &NeighborList, friction: Option<(&FrictionStep<'_>, &mut ContactHistory)>) -> PairSums {
+        match self {
+            Model::GayBerne { pot, work } => compute_forces(pot, sys, nl, work, friction),
+            Model::Clay { pot, work } => compute_forces(&**pot, sys, nl, work, friction),
+        }
+    }
+
+    /// Warnings about settings that are allowed but risky: the time step against the stiffest
+    /// core, Δt ≤ (2π/50) √(m_red / k_max) with m_red = m/2
+    /// ([model: time step](../../../docs/model.md#time-step)).
+    pub fn warnings(&self, species: &[Species], dt: f64) -> Vec<String> {
+        let mut w = Vec::new();
+        if let Model::Clay { pot, .. } = self {
+            let p = pot.params();
+            let (k, pair) = p.radial.iter().zip(DomainPair::ALL).map(|(r, d)| (2.0 * r.a_q, d)).fold((0.0, DomainPair::AfAf), |a, b| {
+                if b.0 > a.0 {
+                    b
+                } else {
+                    a
+                }
+            });
+            let m = species.iter().map(|s| s.mass).fold(f64::INFINITY, f64::min);
+            if k > 0.0 {
+                let dt_max = std::f64::consts::TAU / 50.0 * (0.5 * m / k).sqrt();
+                if dt > dt_max {
+                    w.push(format!(
+                        "integrator.timestep = {dt} µs exceeds (2π/50)√(m_red/k_core) = {dt_max:.3e} µs for the stiffest core ({} k = {:.3e} N/m, docs/model.md#time-step): the run may blow up",
+                        pair.label(),
+                        k * crate::units::STIFFNESS_N_PER_M
+                    ));
+                }
+            }
+        }
+        w
+    }
+}

@@ -1,0 +1,208 @@
+//! `curves.csv`, one row per stage target: its columns declared once ([`COLUMNS`]), the
+//! appending writer and the reader (by column name). `docs/outputs.md` documents the columns.
+
+use crate::analysis::curves::CurveRow;
+use crate::analysis::Thermo;
+use crate::error::{Error, Result};
+use crate::io::csv::{header, Cell, Column, CsvAppender};
+use std::path::Path;
+
+/// What a row of `curves.csv` is made from: the observables when the target closed, the target
+/// and the window means of its equilibrium criteria.
+pub struct CurvePoint {
+    /// observables at the step the target closed
+    pub thermo: Thermo,
+    /// stage index (from 0; written from 1)
+    pub stage: usize,
+    /// target stress (kPa)
+    pub target: f64,
+    /// steps spent on the target
+    pub steps: u64,
+    /// all criteria met (not stopped at the budget)
+    pub converged: bool,
+    /// window mean of the controlled stress (kPa)
+    pub sigma_window: f64,
+    /// window mean of Σ|F_k| over window mean of Σ|F_ij|
+    pub force_ratio: f64,
+    /// window mean of the kinetic energy over window mean of |pair energy|
+    pub ke_ratio: f64,
+}
+
+fn sigma_v(p: &CurvePoint) -> f64 {
+    p.thermo.pressure.zz
+}
+fn sigma_h(p: &CurvePoint) -> f64 {
+    0.5 * (p.thermo.pressure.xx + p.thermo.pressure.yy)
+}
+/// Association share of kind k: ff/(ff + ef + ee), …: flocculated (edge–face) vs dispersed (face–face).
+fn share(p: &CurvePoint, k: usize) -> f64 {
+    let a = p.thermo.assoc;
+    let total = a[0] + a[1] + a[2];
+    if total > 0.0 {
+        a[k] / total
+    } else {
+        0.0
+    }
+}
+
+macro_rules! f {
+    ($name:literal, $unit:literal, |$p:ident| $e:expr) => {
+        Column { name: $name, unit: $unit, value: |$p: &CurvePoint| Cell::F($e) }
+    };
+}
+macro_rules! u {
+    ($name:literal, |$p:ident| $e:expr) => {
+        Column { name: $name, unit: "", value: |$p: &CurvePoint| Cell::U($e) }
+    };
+}
+
+/// The columns of `curves.csv`, in order.
+pub const COLUMNS: &[Column<CurvePoint>] = &[
+    u!("stage", |p| p.stage as u64 + 1),
+    f!("target_kpa", "kPa", |p| p.target),
+    f!("sigma_v_kpa", "kPa", |p| sigma_v(p)),
+    f!("sigma_h_kpa", "kPa", |p| sigma_h(p)),
+    f!("p_kpa", "kPa", |p| (p.thermo.pressure.xx + p.thermo.pressure.yy + p.thermo.pressure.zz) / 3.0),
+    f!("q_kpa", "kPa", |p| sigma_v(p) - sigma_h(p)),
+    f!("k0", "", |p| if sigma_v(p) != 0.0 { sigma_h(p) / sigma_v(p) } else { f64::NAN }),
+    f!("e", "", |p| p.thermo.void_ratio),
+    f!("phi_xx", "", |p| p.thermo.fabric.xx),
+    f!("phi_yy", "", |p| p.thermo.fabric.yy),
+    f!("phi_zz", "", |p| p.thermo.fabric.zz),
+    f!("coordination", "", |p| p.thermo.coordination),
+    f!("ff", "", |p| p.thermo.assoc[0]),
+    f!("ef", "", |p| p.thermo.assoc[1]),
+    f!("ee", "", |p| p.thermo.assoc[2]),
+    f!("sliding_fraction", "", |p| p.thermo.sliding_fraction),
+    f!("w_friction", "1e-15 J", |p| p.thermo.w_friction),
+    f!("inertial_number", "", |p| p.thermo.inertial_number),
+    u!("steps", |p| p.steps),
+    u!("converged", |p| u64::from(p.converged)),
+    f!("pxx", "kPa", |p| p.thermo.pressure.xx),
+    f!("pyy", "kPa", |p| p.thermo.pressure.yy),
+    f!("pzz", "kPa", |p| p.thermo.pressure.zz),
+    f!("pxy", "kPa", |p| p.thermo.pressure.xy),
+    f!("pxz", "kPa", |p| p.thermo.pressure.xz),
+    f!("pyz", "kPa", |p| p.thermo.pressure.yz),
+    f!("phi_xy", "", |p| p.thermo.fabric.xy),
+    f!("phi_xz", "", |p| p.thermo.fabric.xz),
+    f!("phi_yz", "", |p| p.thermo.fabric.yz),
+    f!("phi_1", "", |p| p.thermo.fabric_eig[0]),
+    f!("phi_2", "", |p| p.thermo.fabric_eig[1]),
+    f!("phi_3", "", |p| p.thermo.fabric_eig[2]),
+    f!("sigma_window_kpa", "kPa", |p| p.sigma_window),
+    f!("force_ratio", "", |p| p.force_ratio),
+    f!("ke_ratio", "", |p| p.ke_ratio),
+    u!("step", |p| p.thermo.step),
+    f!("ff_share", "", |p| share(p, 0)),
+    f!("ef_share", "", |p| share(p, 1)),
+    f!("ee_share", "", |p| share(p, 2)),
+    f!("overlap_max_nm", "nm", |p| p.thermo.max_overlap * 1e3),
+];
+
+/// Appending writer of `curves.csv`.
+pub struct CurvesWriter(CsvAppender);
+
+impl CurvesWriter {
+    /// Open for appending, writing the header when the file is new or empty.
+    pub fn open(path: &Path) -> Result<Self> {
+        Ok(CurvesWriter(CsvAppender::open(path, &header(COLUMNS))?))
+    }
+
+    /// The file written.
+    pub fn path(&self) -> &Path {
+        self.0.path()
+    }
+
+    /// Append the row of a closed target.
+    pub fn write(&mut self, p: &CurvePoint) -> Result<()> {
+        self.0.append(COLUMNS, p)
+    }
+}
+
+/// Read the rows of a `curves.csv` by column name.
+pub fn read(path: &Path) -> Result<Vec<CurveRow>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse(&text).map_err(|message| Error::DataFile { path: path.to_path_buf(), line: message.0, message: message.1 })
+}
+
+/// Parse the text of a `curves.csv`; errors carry (line, message).
+pub fn parse(text: &str) -> std::result::Result<Vec<CurveRow>, (usize, String)> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().ok_or((1, "empty file".to_string()))?.split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).ok_or((1, format!("no column {name}")));
+    let (cs, ct, cv, ck, ce, cp, cc) =
+        (col("stage")?, col("target_kpa")?, col("sigma_v_kpa")?, col("k0")?, col("e")?, col("phi_zz")?, col("converged")?);
+    let c_step = header.iter().position(|h| *h == "step");
+    let mut rows = Vec::new();
+    for (n, l) in lines.enumerate() {
+        if l.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = l.split(',').collect();
+        let num = |k: usize| -> std::result::Result<f64, (usize, String)> {
+            f.get(k).and_then(|s| s.parse::<f64>().ok()).ok_or((n + 2, format!("column {} is not a number", header[k])))
+        };
+        rows.push(CurveRow {
+            stage: num(cs)? as usize,
+            target: num(ct)?,
+            sigma_v: num(cv)?,
+            k0: num(ck)?,
+            e: num(ce)?,
+            phi_zz: num(cp)?,
+            converged: num(cc)? != 0.0,
+            step: match c_step {
+                Some(k) => num(k)? as u64,
+                None => 0,
+            },
+        });
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parse_names_a_bad_cell() {
+        let e = parse("stage,target_kpa,sigma_v_kpa,k0,e,phi_zz,converged\n1,2,x,1,1,1,1\n").unwrap_err();
+        assert_eq!(e.0, 2);
+        assert!(e.1.contains("sigma_v_kpa"));
+    }
+
+    #[test]
+    fn rows_written_are_read_back_with_one_field_per_column() {
+        let dir = std::env::temp_dir().join(format!("claymd-curves-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("curves.csv");
+        let _ = std::fs::remove_file(&path);
+        let mut t = Thermo { step: 1234, void_ratio: 1.25, ..Default::default() };
+        t.pressure.xx = 40.0;
+        t.pressure.yy = 60.0;
+        t.pressure.zz = 100.0;
+        let mut w = CurvesWriter::open(&path).unwrap();
+        let p = CurvePoint {
+            thermo: t,
+            stage: 2,
+            target: 100.0,
+            steps: 77,
+            converged: true,
+            sigma_window: 99.5,
+            force_ratio: 1e-4,
+            ke_ratio: 0.0,
+        };
+        w.write(&p).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(header, COLUMNS.iter().map(|c| c.name).collect::<Vec<_>>());
+        assert_eq!(lines.next().unwrap().split(',').count(), header.len());
+        let rows = read(&path).unwrap();
+        assert_eq!(rows.len(), 1);
+        let r = &rows[0];
+        assert_eq!((r.stage, r.target, r.sigma_v, r.e, r.converged, r.step), (3, 100.0, 100.0, 1.25, true, 1234));
+        assert_eq!(r.k0, 0.5, "K0 = σ'_h/σ'_v = 50/100");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -1,0 +1,410 @@
+//! One step of the run, in LAMMPS Verlet order ([model: integrator](../../../docs/model.md#integrator)):
+//! initial integrate → box control (affine remap) → neighbour check/rebuild → forces and
+//! torques (pair + friction with contact history) → damping/thermostat → prescribed motion →
+//! final integrate → blow-up check. The energy ledger is kept here.
+
+use super::plan::{Motion, Plan};
+use super::prepare;
+use crate::analysis::{self, Thermo};
+use crate::control::StressServo;
+use crate::error::{Error, Result};
+use crate::integrate::{final_integrate, initial_integrate, Langevin, Rotation};
+use crate::interaction::friction::{Friction, FrictionStep, TraceRecord};
+use crate::interaction::model::Model;
+use crate::interaction::PairSums;
+use crate::math::DVec3;
+use crate::neighbor::{ListReference, NeighborList};
+use crate::system::{ContactHistory, ContactRecord, System};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// The energy ledger: what left or entered the system other than through its Hamiltonian
+/// ([model: energy ledger](../../../docs/model.md#energy-ledger)).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Ledger {
+    /// energy removed by the thermostat/damping so far, −∫ F_L·v dt (1e-15 J)
+    pub w_damping: f64,
+    /// energy dissipated by friction so far (1e-15 J)
+    pub w_friction: f64,
+    /// work done on the system by the box, −∫ σ dV (1e-15 J); zero while the box is fixed
+    pub w_box: f64,
+}
+
+/// What a simulation restored from a checkpoint starts from (besides its plan).
+pub struct Restored {
+    /// the state
+    pub system: System,
+    /// neighbour-list reference (positions and box at the last build)
+    pub neighbor: ListReference,
+    /// neighbour builds so far
+    pub neighbor_builds: u64,
+    /// energy ledger
+    pub ledger: Ledger,
+    /// configurational virial of the last force evaluation (the servo's input)
+    pub last_virial: [f64; 9],
+}
+
+/// A system with its interaction, neighbour list, contact history and integrator settings.
+pub struct Simulation {
+    system: System,
+    model: Model,
+    nl: NeighborList,
+    dt: f64,
+    rotation: Rotation,
+    thermostat: Option<Langevin>,
+    last: PairSums,
+    ledger: Ledger,
+    friction: Option<Friction>,
+    contacts: ContactHistory,
+    strain_rate: DVec3,
+    kinematics: Vec<(DVec3, DVec3)>,
+    setup_done: bool,
+    motions: Vec<Motion>,
+    servo: Option<StressServo>,
+    inertial_number: f64,
+    unbalanced: f64,
+    trace: Option<(usize, std::sync::Mutex<Option<TraceRecord>>)>,
+}
+
+impl Simulation {
+    /// A simulation of `system` as `plan` says (no forces computed yet: call [`setup`](Self::setup)).
+    pub fn new(plan: &Plan, system: System) -> Self {
+        Simulation {
+            system,
+            model: plan.model.clone(),
+            nl: NeighborList::new(plan.model.cutoff(), plan.skin),
+            dt: plan.dt,
+            rotation: plan.rotation,
+            thermostat: plan.thermostat.clone(),
+            last: PairSums::default(),
+            ledger: Ledger::default(),
+            // the top-level friction; a stage schedule switches to its own when the first target starts
+            friction: plan.friction.clone(),
+            contacts: ContactHistory::default(),
+            strain_rate: DVec3::ZERO,
+            kinematics: Vec::new(),
+            setup_done: false,
+            motions: plan.motions.clone(),
+            servo: plan.servo.clone(),
+            inertial_number: 0.0,
+            unbalanced: 0.0,
+            trace: plan.output.trace.as_ref().map(|t| (t.particle, std::sync::Mutex::new(None))),
+        }
+    }
+
+    /// A simulation continuing from saved state: the list is restored (no rebuild), the
+    /// forces of the saved step are those in `saved.system`. Friction and its springs are set
+    /// with [`set_friction`](Self::set_friction) and [`restore_contacts`](Self::restore_contacts).
+    pub fn restore(plan: &Plan, saved: Restored) -> Result<Self> {
+        let mut sim = Simulation::new(plan, saved.system);
+        sim.friction = None;
+        sim.nl.restore(saved.neighbor, &sim.system.domain)?;
+        sim.nl.builds = saved.neighbor_builds;
+        sim.ledger = saved.ledger;
+        sim.last.virial = saved.last_virial;
+        sim.setup_done = true;
+        Ok(sim)
+    }
+
+    /// Set up a fresh run: build the list, reject overlaps, compute the step-0 forces.
+    pub fn setup(&mut self) -> Result<()> {
+        self.nl.build(&mut self.system)?;
+        prepare::check_overlaps(&self.system, &self.nl)?;
+        if self.friction.is_some() {
+            self.contacts.reset(&self.nl.start);
+        }
+        self.forces();
+        self.motion_velocities();
+        self.check_state()
+    }
+
+    /// The state.
+    pub fn system(&self) -> &System {
+        &self.system
+    }
+
+    /// The state, for changes between steps (tests, tools). The neighbour list notices moved
+    /// particles at the next step.
+    pub fn system_mut(&mut self) -> &mut System {
+        &mut self.system
+    }
+
+    /// The interaction.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The Verlet list.
+    pub fn neighbor_list(&self) -> &NeighborList {
+        &self.nl
+    }
+
+    /// Time step (µs).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Totals of the last force evaluation.
+    pub fn last(&self) -> &PairSums {
+        &self.last
+    }
+
+    /// The energy ledger.
+    pub fn ledger(&self) -> Ledger {
+        self.ledger
+    }
+
+    /// The friction model in force, if any.
+    pub fn friction(&self) -> Option<&Friction> {
+        self.friction.as_ref()
+    }
+
+    /// The contact history (empty while friction is off).
+    pub fn contact_history(&self) -> &ContactHistory {
+        &self.contacts
+    }
+
+    /// Box strain rate of the last box step (1/µs).
+    pub fn strain_rate(&self) -> DVec3 {
+        self.strain_rate
+    }
+
+    /// Impose a box strain rate (1/µs) for the affine part of the sliding velocity
+    /// (`affine_slip`) until the next box step sets it (tests and tools without box control).
+    pub fn set_strain_rate(&mut self, rate: DVec3) {
+        self.strain_rate = rate;
+    }
+
+    /// Σ_k |F_k| of the interparticle forces of the last evaluation with box control on (the
+    /// numerator of the unbalanced-force ratio); else 0.
+    pub fn unbalanced(&self) -> f64 {
+        self.unbalanced
+    }
+
+    /// The stress servo, when box control is on.
+    pub fn servo(&self) -> Option<&StressServo> {
+        self.servo.as_ref()
+    }
+
+    /// The stress servo, to point it at a new target.
+    pub fn servo_mut(&mut self) -> Option<&mut StressServo> {
+        self.servo.as_mut()
+    }
+
+    fn forces(&mut self) {
+        let increment = self.setup_done;
+        self.setup_done = true;
+        match &self.friction {
+            Some(fr) => {
+                let sys = &self.system;
+                self.kinematics.resize(sys.len(), (DVec3::ZERO, DVec3::ZERO));
+                self.kinematics.par_iter_mut().enumerate().with_min_len(2048).for_each(|(k, w)| *w = (sys.particles.v[k], sys.omega(k)));
+                if let Some((_, rec)) = &self.trace {
+                    *rec.lock().expect("trace lock") = None;
+                }
+                let trace = self.trace.as_ref().map(|(k, rec)| (*k, rec));
+                let fs = FrictionStep {
+                    friction: fr,
+                    kinematics: &self.kinematics,
+                    strain_rate: self.strain_rate,
+                    dt: self.dt,
+                    increment,
+                    trace,
+                };
+                self.last = self.model.compute(&mut self.system, &self.nl, Some((&fs, &mut self.contacts)));
+                self.ledger.w_friction += self.last.friction.dissipated;
+            }
+            None => self.last = self.model.compute(&mut self.system, &self.nl, None),
+        }
+        if self.servo.is_some() {
+            self.unbalanced = analysis::norm_sum(&self.system.particles.f);
+        }
+        if let Some(th) = &self.thermostat {
+            self.ledger.w_damping -= th.apply(&mut self.system, self.dt) * self.dt;
+        }
+        self.motion_forces();
+    }
+
+    /// Prescribed motion, force part: discard the forces of prescribed components (fix
+    /// setforce), add the constant force to the free ones (fix addforce), zero the torque of
+    /// fixed orientations.
+    fn motion_forces(&mut self) {
+        let p = &mut self.system.particles;
+        for m in &self.motions {
+            for &k in &m.idx {
+                for a in 0..3 {
+                    if m.prescribe[a] {
+                        p.f[k][a] = 0.0;
+                    } else {
+                        p.f[k][a] += m.add_force[a];
+                    }
+                }
+                if m.fix_orientation {
+                    p.torque[k] = DVec3::ZERO;
+                }
+            }
+        }
+    }
+
+    /// Prescribed motion, velocity part: set the prescribed components for the coming drift
+    /// (the segment containing t + Δt/2) and hold fixed orientations at rest.
+    fn motion_velocities(&mut self) {
+        let t = self.system.time + 0.5 * self.dt;
+        let p = &mut self.system.particles;
+        for m in &self.motions {
+            let v = m.velocity_at(t);
+            for &k in &m.idx {
+                for a in 0..3 {
+                    if m.prescribe[a] {
+                        p.v[k][a] = v[a];
+                    }
+                }
+                if m.fix_orientation {
+                    p.angmom[k] = DVec3::ZERO;
+                }
+            }
+        }
+    }
+
+    /// The traced contact of the last force evaluation.
+    pub fn trace_record(&self) -> Option<TraceRecord> {
+        self.trace.as_ref().and_then(|(_, r)| *r.lock().expect("trace lock"))
+    }
+
+    /// Index of the traced particle.
+    pub fn trace_index(&self) -> Option<usize> {
+        self.trace.as_ref().map(|(k, _)| *k)
+    }
+
+    /// Rebuild the neighbour list now (whatever the skin says), carrying the contact history over.
+    pub fn rebuild_now(&mut self) -> Result<()> {
+        if self.contacts.is_empty() {
+            return self.nl.build(&mut self.system);
+        }
+        let (start, partner) = (std::mem::take(&mut self.nl.start), std::mem::take(&mut self.nl.partner));
+        self.nl.build(&mut self.system)?;
+        self.contacts.carry_over(&start, &partner, &self.nl.start, &self.nl.partner);
+        Ok(())
+    }
+
+    /// Replace the friction model (stages switch it), keeping the springs of a model that
+    /// stays on; switching friction off erases the springs, and their energy is dissipated.
+    pub fn set_friction(&mut self, friction: Option<Friction>) {
+        match (&friction, &self.friction) {
+            (Some(_), _) if self.contacts.is_empty() => self.contacts.reset(&self.nl.start),
+            (Some(_), _) => {}
+            (None, Some(old)) => {
+                let kind = &self.system.particles.kind;
+                self.contacts.erase(&self.nl.first, &self.nl.partner, |i, j| old.law(kind[i], kind[j]).k_t, &mut self.ledger.w_friction);
+            }
+            (None, None) => self.contacts.clear(),
+        }
+        self.friction = friction;
+    }
+
+    /// Active contacts as records, in list order (for checkpoints).
+    pub fn contact_records(&self) -> Vec<ContactRecord> {
+        self.contacts.records(&self.nl.first, &self.nl.partner)
+    }
+
+    /// Restore the springs of a checkpoint after the list was restored (no-op while friction is off).
+    pub fn restore_contacts(&mut self, records: &[ContactRecord]) {
+        if self.friction.is_some() {
+            self.contacts.restore(records, &self.nl.start, &self.nl.partner);
+        }
+    }
+
+    /// Advance one step.
+    pub fn step(&mut self) -> Result<()> {
+        self.system.step += 1;
+        self.system.time = self.system.step as f64 * self.dt;
+        initial_integrate(&mut self.system, self.dt, self.rotation);
+        self.box_step()?;
+        if self.nl.needs_rebuild(&self.system) {
+            self.rebuild_now()?;
+        }
+        self.forces();
+        final_integrate(&mut self.system, self.dt);
+        self.motion_velocities();
+        self.check_state()
+    }
+
+    /// Strain the box as the servo asks (stress of the last force evaluation), remapping
+    /// positions affinely, and book the box work −Σ_a W_aa ε̇_a Δt (configurational virial).
+    fn box_step(&mut self) -> Result<()> {
+        let Some(servo) = &self.servo else { return Ok(()) };
+        let w = self.last.virial;
+        let s = servo.step(self.stress_diag(), self.dt);
+        self.strain_rate = s.strain_rate;
+        self.inertial_number = s.inertial_number;
+        if s.strain_rate == DVec3::ZERO {
+            return Ok(());
+        }
+        self.ledger.w_box -= (w[0] * s.strain_rate.x + w[4] * s.strain_rate.y + w[8] * s.strain_rate.z) * self.dt;
+        let new_len = self.system.domain.len * (DVec3::ONE + s.strain_rate * self.dt);
+        let mut x = std::mem::take(&mut self.system.particles.x);
+        self.system.domain.deform(new_len, &mut x);
+        self.system.particles.x = x;
+        self.nl.check_box(&self.system.domain)
+    }
+
+    /// Diagonal of the stress tensor (kinetic + configurational, kPa) of the last force
+    /// evaluation: what the servo and the stage criteria read, without the rest of [`Thermo`].
+    pub fn stress_diag(&self) -> DVec3 {
+        self.stress_diag_and_kinetic().0
+    }
+
+    /// The stress diagonal and the kinetic energy, translational + rotational (peculiar
+    /// velocities; 1e-15 J), from one pass over the particles.
+    pub fn stress_diag_and_kinetic(&self) -> (DVec3, f64) {
+        let vol = self.system.domain.volume();
+        let (kt, kr, kin) = analysis::kinetic(&self.system);
+        let w = self.last.virial;
+        (DVec3::new((kin[0] + w[0]) / vol, (kin[4] + w[4]) / vol, (kin[8] + w[8]) / vol), kt + kr)
+    }
+
+    /// Observables of the current step, with the energy ledger.
+    pub fn thermo(&self) -> Thermo {
+        let mut t = analysis::measure(&self.system, &self.last);
+        t.w_friction = self.ledger.w_friction;
+        t.w_damping = self.ledger.w_damping;
+        t.w_box = self.ledger.w_box;
+        t.inertial_number = self.inertial_number;
+        t.neigh_builds = self.nl.builds;
+        t
+    }
+
+    /// Detect a blow-up: any non-finite coordinate, velocity, force or torque, or a particle
+    /// moving more than a quarter of the smallest box length in one step.
+    fn check_state(&self) -> Result<()> {
+        let p = &self.system.particles;
+        let limit = 0.25 * self.system.domain.len.min_element();
+        let dt = self.dt;
+        let bad = (0..p.len()).into_par_iter().with_min_len(1024).find_first(|&k| {
+            !(p.x[k].is_finite()
+                && p.v[k].is_finite()
+                && p.f[k].is_finite()
+                && p.torque[k].is_finite()
+                && p.angmom[k].is_finite()
+                && p.q[k].norm_sq().is_finite())
+                || p.v[k].length() * dt > limit
+        });
+        if let Some(k) = bad {
+            let what = if !p.x[k].is_finite() {
+                format!("has a non-finite position {:?}", p.x[k])
+            } else if !p.f[k].is_finite() || !p.torque[k].is_finite() {
+                format!("has a non-finite force {:?} / torque {:?}", p.f[k], p.torque[k])
+            } else if !p.v[k].is_finite() || !p.angmom[k].is_finite() {
+                format!("has a non-finite velocity {:?} / angular momentum {:?}", p.v[k], p.angmom[k])
+            } else {
+                format!(
+                    "moved {:.3} µm in one step (speed {:.3e} µm/µs): the time step is too large or particles overlap",
+                    p.v[k].length() * dt,
+                    p.v[k].length()
+                )
+            };
+            return Err(Error::Unstable { step: self.system.step, particle: p.id[k], what });
+        }
+        Ok(())
+    }
+}
