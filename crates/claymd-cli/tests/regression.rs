@@ -43,15 +43,7 @@ const CASES: &[Case] = &[
     },
     Case {
         name: "quickstart",
-        args: &[
-            "examples/quickstart.toml",
-            "--set",
-            "run.steps=300",
-            "--set",
-            "output.thermo_every=20",
-            "--set",
-            "output.dump.every=150",
-        ],
+        args: &["examples/quickstart.toml", "--set", "run.steps=300", "--set", "output.thermo_every=20", "--set", "output.dump.every=150"],
         whole: &["thermo.csv"],
         digested: &["dump.lammpstrj"],
     },
