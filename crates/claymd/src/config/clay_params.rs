@@ -100,7 +100,17 @@ pub const CLAY_PRESETS: &[(&str, &str)] =
 /// Replace `preset` / `parameters` by the explicit tables they hold.
 pub(super) fn resolve_clay_source(i: &mut InteractionConfig, base_dir: &Path) -> Result<()> {
     let (text, origin) = if let Some(name) = &i.preset {
-        let text = CLAY_PRESETS.iter().find(|(n, _)| n == name).map(|(_, t)| t.to_string()).expect("validated preset");
+        let Some(text) = CLAY_PRESETS.iter().find(|(n, _)| n == name).map(|(_, t)| t.to_string()) else {
+            let names: Vec<&str> = CLAY_PRESETS.iter().map(|(n, _)| *n).collect();
+            return Err(Error::ConfigInvalid {
+                path: "interaction".into(),
+                problems: vec![ConfigProblem {
+                    path: "interaction.preset".into(),
+                    value: format!("\"{name}\""),
+                    allowed: format!("must be one of {}", names.join(", ")),
+                }],
+            });
+        };
         (text, format!("<preset {name}>"))
     } else if let Some(path) = &i.parameters {
         let full = if path.is_absolute() { path.clone() } else { base_dir.join(path) };

@@ -43,12 +43,13 @@ impl LoadedConfig {
             }
         });
         let dump_columns = c.output.dump.columns.iter().filter_map(|s| DumpColumn::parse(s)).collect();
-        if !p.0.is_empty() {
-            return Err(Error::ConfigInvalid { path: self.origin.clone(), problems: p.0 });
-        }
+        let model = match model {
+            Some(m) if p.0.is_empty() => m,
+            _ => return Err(Error::ConfigInvalid { path: self.origin.clone(), problems: p.0 }),
+        };
         let t = &c.thermostat;
         Ok(Plan {
-            model: model.expect("no problems, so the model was built"),
+            model,
             dt: c.integrator.timestep,
             rotation: c.integrator.rotation,
             thermostat: (t.kind == ThermostatKind::Langevin).then_some(Langevin {
