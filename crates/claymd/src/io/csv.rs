@@ -71,3 +71,27 @@ impl CsvAppender {
         self.file.write_all(l.as_bytes()).map_err(|e| Error::io(&self.path, e))
     }
 }
+
+/// A CSV file whose rows are made from a `T` under a fixed column table: the header comes from
+/// the table, and every row is written with it.
+pub struct TableWriter<T: 'static> {
+    columns: &'static [Column<T>],
+    file: CsvAppender,
+}
+
+impl<T: 'static> TableWriter<T> {
+    /// Open `path` for appending, writing the table's header when the file is new or empty.
+    pub fn open(path: &Path, columns: &'static [Column<T>]) -> Result<Self> {
+        Ok(TableWriter { columns, file: CsvAppender::open(path, &header(columns))? })
+    }
+
+    /// The file written.
+    pub fn path(&self) -> &Path {
+        self.file.path()
+    }
+
+    /// Append the row of `row`.
+    pub fn write(&mut self, row: &T) -> Result<()> {
+        self.file.append(self.columns, row)
+    }
+}

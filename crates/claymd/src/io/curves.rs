@@ -4,7 +4,7 @@
 use crate::analysis::curves::CurveRow;
 use crate::analysis::Thermo;
 use crate::error::{Error, Result};
-use crate::io::csv::{header, Cell, Column, CsvAppender};
+use crate::io::csv::{Cell, Column, TableWriter};
 use std::path::Path;
 
 /// What a row of `curves.csv` is made from: the observables when the target closed, the target
@@ -100,25 +100,8 @@ pub const COLUMNS: &[Column<CurvePoint>] = &[
     f!("overlap_max_nm", "nm", |p| p.thermo.max_overlap * 1e3),
 ];
 
-/// Appending writer of `curves.csv`.
-pub struct CurvesWriter(CsvAppender);
-
-impl CurvesWriter {
-    /// Open for appending, writing the header when the file is new or empty.
-    pub fn open(path: &Path) -> Result<Self> {
-        Ok(CurvesWriter(CsvAppender::open(path, &header(COLUMNS))?))
-    }
-
-    /// The file written.
-    pub fn path(&self) -> &Path {
-        self.0.path()
-    }
-
-    /// Append the row of a closed target.
-    pub fn write(&mut self, p: &CurvePoint) -> Result<()> {
-        self.0.append(COLUMNS, p)
-    }
-}
+/// Appending writer of `curves.csv`: `CurvesWriter::open(path, COLUMNS)`.
+pub type CurvesWriter = TableWriter<CurvePoint>;
 
 /// Read the rows of a `curves.csv` by column name.
 pub fn read(path: &Path) -> Result<Vec<CurveRow>> {
@@ -181,7 +164,7 @@ mod tests {
         t.pressure.xx = 40.0;
         t.pressure.yy = 60.0;
         t.pressure.zz = 100.0;
-        let mut w = CurvesWriter::open(&path).unwrap();
+        let mut w = CurvesWriter::open(&path, COLUMNS).unwrap();
         let p = CurvePoint {
             thermo: t,
             stage: 2,

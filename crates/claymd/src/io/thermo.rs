@@ -2,9 +2,7 @@
 //! columns are declared once in [`COLUMNS`]; `docs/outputs.md` documents them.
 
 use crate::analysis::Thermo;
-use crate::error::Result;
-use crate::io::csv::{header, Cell, Column, CsvAppender};
-use std::path::Path;
+use crate::io::csv::{Cell, Column, TableWriter};
 
 macro_rules! f {
     ($name:literal, $unit:literal, |$t:ident| $e:expr) => {
@@ -66,25 +64,8 @@ pub const COLUMNS: &[Column<Thermo>] = &[
     u!("neigh_builds", |t| t.neigh_builds),
 ];
 
-/// Appending writer of `thermo.csv`.
-pub struct ThermoWriter(CsvAppender);
-
-impl ThermoWriter {
-    /// Open for appending, writing the header when the file is new or empty.
-    pub fn open(path: &Path) -> Result<Self> {
-        Ok(ThermoWriter(CsvAppender::open(path, &header(COLUMNS))?))
-    }
-
-    /// The file written.
-    pub fn path(&self) -> &Path {
-        self.0.path()
-    }
-
-    /// Append one row.
-    pub fn write(&mut self, t: &Thermo) -> Result<()> {
-        self.0.append(COLUMNS, t)
-    }
-}
+/// Appending writer of `thermo.csv`: `ThermoWriter::open(path, COLUMNS)`.
+pub type ThermoWriter = TableWriter<Thermo>;
 
 #[cfg(test)]
 mod tests {
@@ -96,7 +77,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("thermo.csv");
         let _ = std::fs::remove_file(&path);
-        let mut w = ThermoWriter::open(&path).unwrap();
+        let mut w = ThermoWriter::open(&path, COLUMNS).unwrap();
         w.write(&Thermo { neigh_builds: 3, ..Thermo::default() }).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let mut lines = text.lines();

@@ -2,11 +2,9 @@
 //! from the start and its frictional contact, one row per `every` steps. Columns declared once
 //! in [`COLUMNS`].
 
-use crate::error::Result;
 use crate::interaction::friction::TraceRecord;
-use crate::io::csv::{header, Cell, Column, CsvAppender};
+use crate::io::csv::{Cell, Column, TableWriter};
 use crate::math::DVec3;
-use std::path::Path;
 
 /// What a trace row is made from.
 pub struct TracePoint {
@@ -32,22 +30,5 @@ pub const COLUMNS: &[Column<TracePoint>] = &[
     Column { name: "sliding", unit: "", value: |p| Cell::U(u64::from(p.contact.sliding)) },
 ];
 
-/// Appending writer of the trace file.
-pub struct TraceWriter(CsvAppender);
-
-impl TraceWriter {
-    /// Open for appending, writing the header when the file is new or empty.
-    pub fn open(path: &Path) -> Result<Self> {
-        Ok(TraceWriter(CsvAppender::open(path, &header(COLUMNS))?))
-    }
-
-    /// The file written.
-    pub fn path(&self) -> &Path {
-        self.0.path()
-    }
-
-    /// Append one row.
-    pub fn write(&mut self, p: &TracePoint) -> Result<()> {
-        self.0.append(COLUMNS, p)
-    }
-}
+/// Appending writer of the trace file: `TraceWriter::open(path, COLUMNS)`.
+pub type TraceWriter = TableWriter<TracePoint>;

@@ -162,13 +162,21 @@ impl Driver {
     /// The one constructor: open the appended outputs of `out_dir` for the plan.
     fn assemble(plan: Plan, sim: Simulation, out_dir: &Path, stage: StageState, x0: DVec3, total_steps: u64) -> Result<Driver> {
         let trace = match &plan.output.trace {
-            Some(t) => Some(Trace { writer: TraceWriter::open(&out_dir.join(&t.file))?, particle: t.particle, every: t.every, x0 }),
+            Some(t) => Some(Trace {
+                writer: TraceWriter::open(&out_dir.join(&t.file), crate::io::trace::COLUMNS)?,
+                particle: t.particle,
+                every: t.every,
+                x0,
+            }),
             None => None,
         };
-        let schedule =
-            if plan.staged() { Some(Schedule { state: stage, curves: CurvesWriter::open(&out_dir.join(files::CURVES))? }) } else { None };
+        let schedule = if plan.staged() {
+            Some(Schedule { state: stage, curves: CurvesWriter::open(&out_dir.join(files::CURVES), crate::io::curves::COLUMNS)? })
+        } else {
+            None
+        };
         Ok(Driver {
-            thermo: ThermoWriter::open(&out_dir.join(files::THERMO))?,
+            thermo: ThermoWriter::open(&out_dir.join(files::THERMO), crate::io::thermo::COLUMNS)?,
             dump: DumpWriter::open(&out_dir.join(files::DUMP), &plan.output.dump_columns)?,
             trace,
             schedule,
