@@ -16,6 +16,7 @@ mod dlvo_cmd;
 mod init;
 mod plot;
 mod render;
+mod slurm;
 mod sweep;
 
 /// Particle-scale molecular dynamics of clay platelets (rigid ellipsoids, Gay-Berne-type
@@ -93,13 +94,15 @@ enum Command {
     Init(init::InitArgs),
 }
 
-fn set_threads(n: usize) {
+pub(crate) fn set_threads(n: usize) {
     if n > 0 {
         // fails only if the pool was already built, which does not happen here
         let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
     }
 }
 
+/// A flag set by Ctrl-C (SIGINT), SIGTERM (what `kill` and Slurm's time limit or `scancel`
+/// send) or SIGHUP: the run writes a checkpoint and stops. A second signal exits at once.
 fn interrupt_flag() -> Arc<AtomicBool> {
     let flag = Arc::new(AtomicBool::new(false));
     let f = flag.clone();
@@ -108,7 +111,7 @@ fn interrupt_flag() -> Arc<AtomicBool> {
             eprintln!("\nsecond interrupt: exiting without a checkpoint");
             std::process::exit(130);
         }
-        eprintln!("\ninterrupt: writing a checkpoint and stopping (Ctrl-C again to abort)");
+        eprintln!("\ninterrupt (Ctrl-C or SIGTERM): writing a checkpoint and stopping (again to abort)");
     });
     flag
 }
@@ -145,8 +148,7 @@ fn watch_parent(flag: &Arc<AtomicBool>) {
     }
 }
 
-fn drive(mut d: Driver, dir: &Path, quiet: bool, watch: bool) -> Result<ExitCode, claymd::Error> {
-    let flag = interrupt_flag();
+fn drive(mut d: Driver, flag: Arc<AtomicBool>, dir: &Path, quiet: bool, watch: bool) -> Result<ExitCode, claymd::Error> {
     if watch {
         watch_parent(&flag);
     }
@@ -238,6 +240,48 @@ fn provenance(seeds: Vec<u64>) -> Provenance {
     }
 }
 
+/// `claymd run`: start the run of `lc` in `dir` and drive it to its end (or an interrupt).
+pub(crate) fn start_run(lc: &LoadedConfig, dir: &Path, force: bool, quiet: bool, watch: bool) -> Result<ExitCode, claymd::Error> {
+    // before anything is written, so that a signal from now on leaves a checkpoint
+    let flag = interrupt_flag();
+    let c = &lc.config;
+    let mut seeds = Vec::new();
+    if let Some(l) = &c.system.lattice {
+        seeds.push(l.seed);
+    }
+    if let Some(v) = &c.system.velocity {
+        seeds.push(v.seed);
+    }
+    seeds.push(c.thermostat.seed);
+    let d = lc.start(dir, force, &provenance(seeds))?;
+    for w in d.sim().model().warnings(&d.sim().system().species, d.sim().dt()) {
+        eprintln!("warning: {w}");
+    }
+    if !quiet {
+        eprintln!(
+            "claymd {}: {} particles, {} pairs in the list, {} steps of {} µs, {} thread(s) → {}",
+            env!("CARGO_PKG_VERSION"),
+            d.sim().system().len(),
+            d.sim().neighbor_list().pairs(),
+            d.total_steps(),
+            d.sim().dt(),
+            rayon::current_num_threads(),
+            dir.display()
+        );
+    }
+    drive(d, flag, dir, quiet, watch)
+}
+
+/// `claymd resume`: continue the run in `dir` from its checkpoint.
+pub(crate) fn resume_run(dir: &Path, steps: Option<u64>, quiet: bool, watch: bool) -> Result<ExitCode, claymd::Error> {
+    let flag = interrupt_flag();
+    let d = claymd::config::resume(dir, steps)?;
+    if !quiet {
+        eprintln!("resuming {} at step {} of {}", dir.display(), d.sim().system().step, d.total_steps());
+    }
+    drive(d, flag, dir, quiet, watch)
+}
+
 fn real_main() -> Result<ExitCode, claymd::Error> {
     let cli = Cli::parse();
     match cli.command {
@@ -248,32 +292,7 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
             };
             set_threads(threads.unwrap_or(lc.config.run.threads));
             let dir = output.unwrap_or_else(|| PathBuf::from("runs").join(&lc.name));
-            let c = &lc.config;
-            let mut seeds = Vec::new();
-            if let Some(l) = &c.system.lattice {
-                seeds.push(l.seed);
-            }
-            if let Some(v) = &c.system.velocity {
-                seeds.push(v.seed);
-            }
-            seeds.push(c.thermostat.seed);
-            let d = lc.start(&dir, force, &provenance(seeds))?;
-            for w in d.sim().model().warnings(&d.sim().system().species, d.sim().dt()) {
-                eprintln!("warning: {w}");
-            }
-            if !quiet {
-                eprintln!(
-                    "claymd {}: {} particles, {} pairs in the list, {} steps of {} µs, {} thread(s) → {}",
-                    env!("CARGO_PKG_VERSION"),
-                    d.sim().system().len(),
-                    d.sim().neighbor_list().pairs(),
-                    d.total_steps(),
-                    d.sim().dt(),
-                    rayon::current_num_threads(),
-                    dir.display()
-                );
-            }
-            drive(d, &dir, quiet, watch_parent)
+            start_run(&lc, &dir, force, quiet, watch_parent)
         }
         Command::Validate { config, set } => {
             let lc = LoadedConfig::from_file(&config, &set)?;
@@ -288,11 +307,7 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
         }
         Command::Resume { dir, steps, quiet, threads, watch_parent } => {
             set_threads(threads.unwrap_or(0));
-            let d = claymd::config::resume(&dir, steps)?;
-            if !quiet {
-                eprintln!("resuming {} at step {} of {}", dir.display(), d.sim().system().step, d.total_steps());
-            }
-            drive(d, &dir, quiet, watch_parent)
+            resume_run(&dir, steps, quiet, watch_parent)
         }
         Command::Bench(args) => bench::run(args),
         Command::Dlvo(args) => dlvo_cmd::dlvo(args),

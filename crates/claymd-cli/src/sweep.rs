@@ -9,6 +9,7 @@
 //! killed sweep resumes each unfinished run from its last checkpoint and repeats none.
 
 use crate::curves_plot;
+use crate::slurm;
 use claymd::analysis::curves;
 use claymd::config::run_complete;
 use claymd::config::LoadedConfig;
@@ -32,9 +33,34 @@ pub struct SweepArgs {
     /// override a key of the base configuration in every run (repeatable)
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     set: Vec<String>,
-    /// list the runs and exit
+    /// list the runs and exit (with --slurm: write the batch scripts, do not submit)
     #[arg(long)]
     dry_run: bool,
+    /// write a Slurm job array (one task per run) and submit it with sbatch; docs/sweep.md
+    #[arg(long, conflicts_with_all = ["task", "summarize"])]
+    slurm: bool,
+    /// Slurm partition of the array tasks
+    #[arg(long, requires = "slurm")]
+    partition: Option<String>,
+    /// Slurm time limit of one array task (minutes, HH:MM:SS or D-HH:MM:SS)
+    #[arg(long, requires = "slurm", value_name = "HH:MM:SS")]
+    time: Option<String>,
+    /// cores (threads) of one array task (default: --threads, else the file's `threads`)
+    #[arg(long, requires = "slurm", value_name = "N")]
+    cpus_per_task: Option<usize>,
+    /// at most K array tasks at a time (default: no limit)
+    #[arg(long, requires = "slurm", value_name = "K")]
+    max_parallel: Option<usize>,
+    /// Slurm account to charge
+    #[arg(long, requires = "slurm")]
+    account: Option<String>,
+    /// run task ID only (0…P−1: the shared preparations, then the runs), as a Slurm array
+    /// task does; threads from SLURM_CPUS_PER_TASK unless --threads
+    #[arg(long, value_name = "ID", conflicts_with = "summarize")]
+    task: Option<usize>,
+    /// write summary.csv and the overlay plots from the runs done so far and list those missing
+    #[arg(long)]
+    summarize: bool,
 }
 
 /// An axis: a list of values for one key, or named sets of overrides.
@@ -136,7 +162,7 @@ fn fnv(s: &str) -> u64 {
 
 /// A job: a folder to bring to completion from a config.
 #[derive(Clone, Debug)]
-struct Job {
+pub(crate) struct Job {
     dir: PathBuf,
     config: PathBuf,
 }
@@ -183,6 +209,12 @@ enum State {
     Done,
     Resume,
     Start,
+}
+
+impl Job {
+    pub(crate) fn complete(&self) -> bool {
+        run_complete(&self.dir).unwrap_or(false)
+    }
 }
 
 fn state(dir: &Path) -> Result<State, String> {
@@ -329,30 +361,74 @@ fn summary(out: &Path, runs: &[Run], dirs: &[PathBuf]) -> Result<PathBuf, String
     Ok(path)
 }
 
-fn fail(msg: String) -> Result<ExitCode, claymd::Error> {
-    eprintln!("error: {msg}");
-    Ok(ExitCode::FAILURE)
+/// A problem of the sweep itself (its file, its grid, a task number), or of the library.
+pub(crate) enum SweepError {
+    Lib(claymd::Error),
+    Msg(String),
 }
 
-/// `claymd sweep`.
-pub fn run(args: SweepArgs) -> Result<ExitCode, claymd::Error> {
+impl From<claymd::Error> for SweepError {
+    fn from(e: claymd::Error) -> Self {
+        SweepError::Lib(e)
+    }
+}
+
+impl From<String> for SweepError {
+    fn from(e: String) -> Self {
+        SweepError::Msg(e)
+    }
+}
+
+/// The sweep expanded: every run's folder and configuration, and the shared preparations.
+pub(crate) struct Expanded {
+    /// the sweep file, as given
+    pub(crate) file: PathBuf,
+    /// the root folder of the runs (absolute)
+    pub(crate) out: PathBuf,
+    sf: SweepFile,
+    runs: Vec<Run>,
+    /// the shared preparations (array tasks 0…P−1), with their configuration text
+    pub(crate) preps: Vec<(Job, String)>,
+    /// the runs (array tasks P…P+R−1), with their configuration text
+    pub(crate) jobs: Vec<(Job, String)>,
+}
+
+impl Expanded {
+    /// Every job in task order: the preparations, then the runs.
+    pub(crate) fn tasks(&self) -> impl Iterator<Item = &Job> {
+        self.preps.iter().chain(&self.jobs).map(|(j, _)| j)
+    }
+
+    fn dirs(&self) -> Vec<PathBuf> {
+        self.jobs.iter().map(|(j, _)| j.dir.clone()).collect()
+    }
+
+    /// Write every generated configuration (the runs' and the preparations').
+    fn write_configs(&self) -> Result<(), claymd::Error> {
+        std::fs::create_dir_all(self.out.join("configs")).map_err(|e| claymd::Error::io(&self.out, e))?;
+        for (j, text) in self.preps.iter().chain(&self.jobs) {
+            write_atomic(&j.config, text.as_bytes())?;
+        }
+        Ok(())
+    }
+}
+
+/// Expand the sweep of `args`: the grid, each run's resolved (validated) configuration and
+/// the shared preparations. Creates the output folder, writes nothing else.
+fn expand(args: &SweepArgs) -> Result<Expanded, SweepError> {
     let text = std::fs::read_to_string(&args.file).map_err(|e| claymd::Error::io(&args.file, e))?;
-    let sf: SweepFile = match toml::from_str(&text) {
-        Ok(s) => s,
-        Err(e) => return fail(format!("{}: {e}", args.file.display())),
-    };
-    let base = args.file.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-    let out = std::path::absolute(base.join(&sf.output)).unwrap_or_else(|_| base.join(&sf.output));
-    let runs = match grid(&sf.axes) {
-        Ok(r) => r,
-        Err(e) => return fail(format!("{}: {e}", args.file.display())),
-    };
-    std::fs::create_dir_all(out.join("configs")).map_err(|e| claymd::Error::io(&out, e))?;
+    let sf: SweepFile = toml::from_str(&text).map_err(|e| format!("{}: {e}", args.file.display()))?;
+    // paths are taken as given, relative to the working folder (a Slurm task runs in the
+    // folder the sweep was submitted from), so that a task resolves exactly what was submitted
+    let file = args.file.clone();
+    let base = file.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    let out = base.join(&sf.output);
+    std::fs::create_dir_all(&out).map_err(|e| claymd::Error::io(&out, e))?;
     let out = out.canonicalize().map_err(|e| claymd::Error::io(&out, e))?;
+    let runs = grid(&sf.axes).map_err(|e| format!("{}: {e}", args.file.display()))?;
     // resolve every run's config (validated now, before anything runs)
     let mut preps: BTreeMap<String, (PathBuf, String)> = BTreeMap::new();
     let mut jobs = Vec::new();
-    let mut dirs = Vec::new();
     for r in &runs {
         let mut o = sf.set.clone();
         o.extend(args.set.iter().cloned());
@@ -360,53 +436,165 @@ pub fn run(args: SweepArgs) -> Result<ExitCode, claymd::Error> {
         let lc = LoadedConfig::from_file(&base.join(&sf.config), &o)?;
         let resolved = lc.resolved_toml();
         let dir = out.join(&r.name);
-        let cfg = out.join("configs").join(format!("{}.toml", r.name));
-        if sf.shared_stages > 0 {
+        let config = out.join("configs").join(format!("{}.toml", r.name));
+        let text = if sf.shared_stages > 0 {
             // the preparation's folder is named by its content, so equal preparations are shared
-            let probe = match split(&resolved, sf.shared_stages, Path::new("")) {
-                Ok(p) => p.0,
-                Err(e) => return fail(format!("{}: {e}", args.file.display())),
-            };
+            let probe = split(&resolved, sf.shared_stages, Path::new("")).map_err(|e| format!("{}: {e}", args.file.display()))?.0;
             let prep_dir = out.join(format!("prepared-{:016x}", fnv(&probe)));
-            let (prep, branch) = split(&resolved, sf.shared_stages, &prep_dir).expect("checked above");
+            let (prep, branch) = split(&resolved, sf.shared_stages, &prep_dir)?;
             preps.entry(probe).or_insert((prep_dir, prep));
-            write_atomic(&cfg, branch.as_bytes())?;
+            branch
         } else {
-            write_atomic(&cfg, resolved.as_bytes())?;
-        }
-        jobs.push(Job { dir: dir.clone(), config: cfg });
-        dirs.push(dir);
+            resolved
+        };
+        jobs.push((Job { dir, config }, text));
     }
-    let mut prep_jobs = Vec::new();
-    for (dir, text) in preps.values() {
-        let cfg = PathBuf::from(format!("{}.toml", dir.display()));
-        write_atomic(&cfg, text.as_bytes())?;
-        prep_jobs.push(Job { dir: dir.clone(), config: cfg });
+    let preps =
+        preps.into_values().map(|(dir, text)| (Job { config: PathBuf::from(format!("{}.toml", dir.display())), dir }, text)).collect();
+    Ok(Expanded { file, out, sf, runs, preps, jobs })
+}
+
+fn fail(msg: String) -> Result<ExitCode, claymd::Error> {
+    eprintln!("error: {msg}");
+    Ok(ExitCode::FAILURE)
+}
+
+/// `claymd sweep`.
+pub fn run(args: SweepArgs) -> Result<ExitCode, claymd::Error> {
+    match sweep(&args) {
+        Ok(c) => Ok(c),
+        Err(SweepError::Lib(e)) => Err(e),
+        Err(SweepError::Msg(m)) => fail(m),
     }
-    eprintln!("sweep {}: {} run(s), {} shared preparation(s) → {}", args.file.display(), runs.len(), prep_jobs.len(), out.display());
+}
+
+fn sweep(args: &SweepArgs) -> Result<ExitCode, SweepError> {
+    let ex = expand(args)?;
+    if let Some(id) = args.task {
+        return task(args, &ex, id);
+    }
+    if args.summarize {
+        return summarize(&ex);
+    }
+    let slurm_opts = if args.slurm {
+        let opts = slurm::Options {
+            partition: args.partition.clone(),
+            time: args.time.clone(),
+            cpus_per_task: args.cpus_per_task.or(args.threads).unwrap_or(ex.sf.threads),
+            max_parallel: args.max_parallel,
+            account: args.account.clone(),
+        };
+        // before anything is written
+        opts.check().map_err(|e| format!("--slurm:\n  {e}"))?;
+        Some(opts)
+    } else {
+        None
+    };
+    ex.write_configs()?;
+    let out = &ex.out;
+    eprintln!("sweep {}: {} run(s), {} shared preparation(s) → {}", args.file.display(), ex.jobs.len(), ex.preps.len(), out.display());
+    if let Some(opts) = slurm_opts {
+        return slurm::submit(&ex, &args.set, &opts, args.dry_run);
+    }
     if args.dry_run {
-        for j in prep_jobs.iter().chain(&jobs) {
+        for j in ex.tasks() {
             println!("{}\t{}", j.dir.display(), j.config.display());
         }
         return Ok(ExitCode::SUCCESS);
     }
-    let (parallel, threads) = (args.jobs.unwrap_or(sf.jobs), args.threads.unwrap_or(sf.threads));
-    let mut failed = execute(&prep_jobs, parallel, threads).map_err(claymd::Error::Protocol)?;
+    let (parallel, threads) = (args.jobs.unwrap_or(ex.sf.jobs), args.threads.unwrap_or(ex.sf.threads));
+    let prep_jobs: Vec<Job> = ex.preps.iter().map(|p| p.0.clone()).collect();
+    let jobs: Vec<Job> = ex.jobs.iter().map(|p| p.0.clone()).collect();
+    let mut failed = execute(&prep_jobs, parallel, threads)?;
     if failed.is_empty() {
-        failed.extend(execute(&jobs, parallel, threads).map_err(claymd::Error::Protocol)?);
+        failed.extend(execute(&jobs, parallel, threads)?);
     }
-    let s = summary(&out, &runs, &dirs).map_err(claymd::Error::Protocol)?;
+    write_summary(&ex)?;
+    if failed.is_empty() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        Err(format!("{} run(s) failed: {}", failed.len(), failed.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", "))
+            .into())
+    }
+}
+
+/// `summary.csv` and the overlay plots of every run that has curves.
+fn write_summary(ex: &Expanded) -> Result<(), SweepError> {
+    let dirs = ex.dirs();
+    let s = summary(&ex.out, &ex.runs, &dirs)?;
     eprintln!("wrote {}", s.display());
     let done: Vec<PathBuf> = dirs.iter().filter(|d| d.join("curves.csv").exists()).cloned().collect();
     if !done.is_empty() {
-        match curves_plot::load(&done).and_then(|r| curves_plot::figures(&out.join("plots"), &r)) {
+        match curves_plot::load(&done).and_then(|r| curves_plot::figures(&ex.out.join("plots"), &r)) {
             Ok(files) => files.iter().for_each(|f| eprintln!("wrote {}", f.display())),
             Err(e) => eprintln!("warning: no overlay plots: {e}"),
         }
     }
-    if failed.is_empty() {
-        Ok(ExitCode::SUCCESS)
-    } else {
-        fail(format!("{} run(s) failed: {}", failed.len(), failed.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")))
+    Ok(())
+}
+
+/// `--summarize`: the summary of what is done, and the runs still missing.
+fn summarize(ex: &Expanded) -> Result<ExitCode, SweepError> {
+    write_summary(ex)?;
+    let missing: Vec<&Job> = ex.tasks().filter(|j| !j.complete()).collect();
+    if missing.is_empty() {
+        eprintln!("every run of the sweep is complete");
+        return Ok(ExitCode::SUCCESS);
+    }
+    eprintln!("{} of {} run(s) not complete yet:", missing.len(), ex.preps.len() + ex.jobs.len());
+    for j in missing {
+        eprintln!("  {}", j.dir.display());
+    }
+    Ok(ExitCode::FAILURE)
+}
+
+/// `--task ID`: bring one job to completion in this process (start, resume, or nothing if it
+/// is complete), as one Slurm array task. SIGTERM checkpoints and stops, like Ctrl-C.
+fn task(args: &SweepArgs, ex: &Expanded, id: usize) -> Result<ExitCode, SweepError> {
+    let all: Vec<(&Job, &String)> = ex.preps.iter().chain(&ex.jobs).map(|(j, t)| (j, t)).collect();
+    let n = all.len();
+    let Some(&(job, text)) = all.get(id) else {
+        return Err(format!(
+            "--task {id}: the sweep has tasks 0 to {} ({} preparation(s), then {} run(s))",
+            n - 1,
+            ex.preps.len(),
+            ex.jobs.len()
+        )
+        .into());
+    };
+    // the configuration was written when the sweep was submitted; a changed sweep file or
+    // --set list would make this task run something else than its neighbours
+    match std::fs::read_to_string(&job.config) {
+        Ok(t) if t == *text => {}
+        Ok(_) => {
+            return Err(format!(
+                "{}: differs from what {} now gives (was the sweep file or --set changed?); submit the sweep again",
+                job.config.display(),
+                ex.file.display()
+            )
+            .into())
+        }
+        Err(_) => {
+            return Err(
+                format!("{}: not found; write it with `claymd sweep {} --slurm` first", job.config.display(), ex.file.display()).into()
+            )
+        }
+    }
+    let threads = match args.threads {
+        Some(t) => t,
+        None => std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|v| v.trim().parse().ok()).unwrap_or(ex.sf.threads),
+    };
+    crate::set_threads(threads);
+    eprintln!("task {id} of {n}: {} ({} thread(s))", job.dir.display(), rayon::current_num_threads());
+    match state(&job.dir)? {
+        State::Done => {
+            eprintln!("complete {}", job.dir.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        State::Resume => Ok(crate::resume_run(&job.dir, None, true, false)?),
+        State::Start => {
+            let lc = LoadedConfig::from_file(&job.config, &[])?;
+            Ok(crate::start_run(&lc, &job.dir, true, true, false)?)
+        }
     }
 }

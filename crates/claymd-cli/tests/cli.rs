@@ -189,6 +189,36 @@ fn resume_continues_bitwise_after_an_interrupt() {
 }
 
 #[test]
+fn sigterm_checkpoints_and_stops_like_ctrl_c() {
+    // what `kill`, Slurm's time limit and `scancel --signal=TERM` send
+    let dir = temp_dir("sigterm");
+    let out = dir.join("run");
+    let args = ["run", "examples/quickstart.toml", "-o", out.to_str().unwrap(), "--quiet", "--threads", "1"];
+    let child = Command::new(env!("CARGO_BIN_EXE_claymd"))
+        .args(args)
+        .args(["--set", "run.steps=100000000", "--set", "output.checkpoint_every=1000"])
+        .current_dir(repo())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t = std::time::Instant::now();
+    // mid-run: some thousand steps done
+    let rows = || std::fs::read_to_string(out.join("thermo.csv")).map_or(0, |t| t.lines().count());
+    while rows() < 30 {
+        assert!(t.elapsed().as_secs() < 120, "the run did not get going");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(stderr(&o).contains("continue with: claymd resume"), "{}", stderr(&o));
+    let o = claymd(&["resume", out.to_str().unwrap(), "--steps", "5000", "--quiet"], &repo());
+    assert!(o.status.success(), "the checkpoint written on SIGTERM resumes: {}", stderr(&o));
+    assert!(rows() > 30, "the resumed run goes on");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn dlvo_writes_curves_plot_and_extrema_table() {
     let dir = temp_dir("dlvo");
     let o = claymd(&["dlvo", "--ph", "8", "--out", dir.to_str().unwrap()], &repo());
@@ -481,5 +511,52 @@ fn sweep_survives_sigkill_and_completes_without_repeating_a_run() {
             assert!(std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(), "{name} differs after the kill");
         }
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sweep_tasks_run_one_job_each_and_slurm_scripts_are_written_without_slurm() {
+    let dir = temp_dir("sweep-task");
+    let f = tiny_sweep(&dir, "out");
+    let f = f.to_str().unwrap();
+    // bad options: every problem named with what is accepted
+    let o = claymd(&["sweep", f, "--slurm", "--dry-run", "--time", "1h", "--partition", "a b", "--max-parallel", "0"], &dir);
+    assert!(!o.status.success(), "{}", stderr(&o));
+    for m in ["--time \"1h\": one of MM, MM:SS, HH:MM:SS", "--partition \"a b\": a Slurm name", "--max-parallel 0: at least 1"] {
+        assert!(stderr(&o).contains(m), "missing {m:?} in: {}", stderr(&o));
+    }
+    // the scripts, not submitted
+    let o =
+        claymd(&["sweep", f, "--slurm", "--dry-run", "--time", "01:00:00", "--max-parallel", "2", "--set", "output.thermo_every=50"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let slurm = dir.join("out/slurm");
+    for s in ["sweep.sbatch", "summarize.sbatch", "submit.sh"] {
+        let syntax = Command::new("bash").arg("-n").arg(slurm.join(s)).output().unwrap();
+        assert!(syntax.status.success(), "{s}: {}", stderr(&syntax));
+    }
+    let script = std::fs::read_to_string(slurm.join("sweep.sbatch")).unwrap();
+    assert!(
+        script.contains("#SBATCH --time=01:00:00") && script.contains("--task \"$SLURM_ARRAY_TASK_ID\" --set output.thermo_every=50"),
+        "{script}"
+    );
+    let submit = std::fs::read_to_string(slurm.join("submit.sh")).unwrap();
+    assert!(submit.contains("--array=0-1%2 sweep.sbatch") && submit.contains("--array=2-5%2 --dependency=afterok:$prep"), "{submit}");
+    // a task runs exactly its job: task 0 is the first preparation
+    let o = claymd(&["sweep", f, "--task", "9"], &dir);
+    assert!(!o.status.success() && stderr(&o).contains("the sweep has tasks 0 to 5 (2 preparation(s), then 4 run(s))"), "{}", stderr(&o));
+    let o = claymd(&["sweep", f, "--task", "0", "--set", "output.thermo_every=50"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let preps = std::fs::read_dir(dir.join("out"))
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with("prepared-"))
+        .count();
+    assert!(preps >= 1, "task 0 made a preparation");
+    // a task whose configuration no longer matches the submitted one refuses to run
+    let o = claymd(&["sweep", f, "--task", "2"], &dir);
+    assert!(!o.status.success() && stderr(&o).contains("was the sweep file or --set changed?"), "{}", stderr(&o));
+    // the summary lists what is missing
+    let o = claymd(&["sweep", f, "--summarize", "--set", "output.thermo_every=50"], &dir);
+    assert!(!o.status.success() && stderr(&o).contains("5 of 6 run(s) not complete yet"), "{}", stderr(&o));
+    assert!(dir.join("out/summary.csv").is_file());
     let _ = std::fs::remove_dir_all(&dir);
 }
