@@ -1,5 +1,6 @@
 //! Time integration: rigid-body velocity Verlet (translation + rotation) and damping.
 
+pub mod fire;
 pub mod langevin;
 pub mod rigid_body;
 

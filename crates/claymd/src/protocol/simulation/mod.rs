@@ -3,6 +3,9 @@
 //! torques (pair + friction with contact history) → damping/thermostat → prescribed motion →
 //! final integrate → blow-up check. The energy ledger is kept here.
 
+mod relax;
+pub use relax::{RelaxOutcome, RelaxTolerance};
+
 use super::plan::{Motion, Plan};
 use super::prepare;
 use crate::analysis::{self, Thermo};

@@ -1,0 +1,206 @@
+//! Relaxation to static equilibrium by FIRE 2.0 over the translations **and rotations** of
+//! the rigid platelets, at a fixed box ([model: relaxation](../../../../docs/model.md#relaxation)).
+//!
+//! The friction springs follow the actual incremental displacements of the relaxation: before
+//! every force evaluation the slider is given the displacement Δx and rotation Δθ of each
+//! particle since the previous one (as the kinematics (Δx/h, Δθ/h) over the pseudo-time h
+//! of the move), so the contact history stays path-dependent, as it is in dynamics. The
+//! energy the relaxation removes (the velocities it zeroes or steers) is booked in the
+//! ledger's `w_damping`, so that the energy balance of the run still closes.
+
+use super::Simulation;
+use crate::analysis;
+use crate::error::{Error, Result};
+use crate::integrate::fire::{FireParams, FireState, Power};
+use crate::interaction::friction::FrictionStep;
+use crate::math::{DVec3, Quat};
+
+/// When a relaxation is done: both ratios at or below their bound (docs/model.md#equilibrium-criteria).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RelaxTolerance {
+    /// bound of Σ_k|F_k| / Σ_pairs|F_ij|
+    pub force_ratio: f64,
+    /// bound of Σ_k|τ_k| / (a Σ_pairs|F_ij|), a the mean platelet radius
+    pub torque_ratio: f64,
+    /// iteration budget
+    pub max_iterations: u64,
+}
+
+/// How a relaxation ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RelaxOutcome {
+    /// both ratios within their bounds
+    pub converged: bool,
+    /// FIRE gave up after too many uphill steps in a row
+    pub stuck: bool,
+    /// iterations (force evaluations) made
+    pub iterations: u64,
+    /// Σ_k|F_k| / Σ_pairs|F_ij| at the end
+    pub force_ratio: f64,
+    /// Σ_k|τ_k| / (a Σ_pairs|F_ij|) at the end
+    pub torque_ratio: f64,
+}
+
+/// `q` turned by the rotation vector `w` (lab frame): q' = exp(w/2) ⊗ q.
+fn rotated(q: Quat, w: DVec3) -> Quat {
+    let angle = w.length();
+    if angle == 0.0 {
+        return q;
+    }
+    let (s, c) = (0.5 * angle).sin_cos();
+    let u = w / angle;
+    let r = Quat::vec_mul(u, q);
+    Quat::new(c * q.w + s * r.w, c * q.x + s * r.x, c * q.y + s * r.y, c * q.z + s * r.z).normalize()
+}
+
+impl Simulation {
+    /// The largest semi-axis of particle k (its rim radius, µm).
+    fn rim(&self, k: usize) -> f64 {
+        self.system.species[self.system.particles.kind[k] as usize].radii.max_element()
+    }
+
+    /// The equilibrium ratios of the current forces: (Σ|F_k| / Σ|F_ij|, Σ|τ_k| / (a Σ|F_ij|)).
+    pub fn residual_ratios(&self) -> (f64, f64) {
+        let p = &self.system.particles;
+        let n = p.len().max(1) as f64;
+        let a = (0..p.len()).map(|k| self.rim(k)).sum::<f64>() / n;
+        let (fu, tu, fs) = (analysis::norm_sum(&p.f), analysis::norm_sum(&p.torque), self.last.force_sum);
+        let ratio = |x: f64, scale: f64| {
+            if scale > 0.0 {
+                x / scale
+            } else if x > 0.0 {
+                f64::INFINITY
+            } else {
+                0.0
+            }
+        };
+        (ratio(fu, fs), ratio(tu, a * fs))
+    }
+
+    /// Forces and torques of the relaxation: pair forces plus friction, whose springs move by
+    /// `moved` (Δx, Δθ per particle since the last evaluation) over the pseudo-time `h`;
+    /// no thermostat.
+    fn relax_forces(&mut self, moved: &[(DVec3, DVec3)], h: f64) {
+        match &self.friction {
+            Some(fr) => {
+                self.kinematics.clear();
+                self.kinematics.extend(moved.iter().map(|(dx, dw)| (*dx / h, *dw / h)));
+                let fs = FrictionStep {
+                    friction: fr,
+                    kinematics: &self.kinematics,
+                    strain_rate: DVec3::ZERO,
+                    dt: h,
+                    increment: true,
+                    trace: None,
+                };
+                self.last = self.model.compute(&mut self.system, &self.nl, Some((&fs, &mut self.contacts)));
+                self.ledger.w_friction += self.last.friction.dissipated;
+            }
+            None => self.last = self.model.compute(&mut self.system, &self.nl, None),
+        }
+    }
+
+    /// The energy the ledger balances: pair energy, kinetic energy, spring energy and the
+    /// friction dissipated so far.
+    fn ledger_energy(&self) -> f64 {
+        let (kt, kr, _) = analysis::kinetic(&self.system);
+        self.last.energy + kt + kr + self.last.friction.e_spring + self.ledger.w_friction
+    }
+
+    /// Relax the particles at the fixed box by FIRE 2.0 until both equilibrium ratios are
+    /// within `tol` (or its budget is spent, or FIRE is stuck), then leave them at rest. The
+    /// step counter and clock do not advance; the forces are those of the final state.
+    pub fn relax(&mut self, params: FireParams, tol: RelaxTolerance) -> Result<RelaxOutcome> {
+        if !self.motions.is_empty() {
+            return Err(Error::Protocol("relaxation (FIRE) with prescribed motions ([[motion]]) is not supported".into()));
+        }
+        let n = self.system.len();
+        let e0 = self.ledger_energy();
+        let mut st = FireState::new(params, self.dt);
+        let mut moved = vec![(DVec3::ZERO, DVec3::ZERO); n];
+        let (mut fr, mut tr) = self.residual_ratios();
+        let mut out = RelaxOutcome { converged: false, stuck: false, iterations: 0, force_ratio: fr, torque_ratio: tr };
+        let done = |fr: f64, tr: f64| fr <= tol.force_ratio && tr <= tol.torque_ratio;
+        while !done(fr, tr) && out.iterations < tol.max_iterations {
+            // the power of the current velocities, translations and rotations
+            let sys = &self.system;
+            let power: f64 = (0..n).map(|k| sys.particles.f[k].dot(sys.particles.v[k]) + sys.particles.torque[k].dot(sys.omega(k))).sum();
+            let (what, back) = st.power(power);
+            match what {
+                Power::Stuck => {
+                    out.stuck = true;
+                    break;
+                }
+                Power::Restart => {
+                    // half a step back, then at rest
+                    for (k, m) in moved.iter_mut().enumerate() {
+                        let w = self.system.omega(k);
+                        let p = &mut self.system.particles;
+                        let (dx, dw) = (-0.5 * back * p.v[k], -0.5 * back * w);
+                        p.x[k] += dx;
+                        p.q[k] = rotated(p.q[k], dw);
+                        p.v[k] = DVec3::ZERO;
+                        p.angmom[k] = DVec3::ZERO;
+                        m.0 += dx;
+                        m.1 += dw;
+                    }
+                }
+                Power::Downhill => {}
+            }
+            // semi-implicit Euler: velocities from the forces, then FIRE's mixing towards them
+            let dt = st.dt;
+            let (mut v2, mut f2, mut l2, mut t2) = (0.0, 0.0, 0.0, 0.0);
+            for k in 0..n {
+                let m = self.system.mass(k);
+                let p = &mut self.system.particles;
+                p.v[k] += dt * p.f[k] / m;
+                p.angmom[k] += dt * p.torque[k];
+                v2 += p.v[k].length_squared();
+                f2 += p.f[k].length_squared();
+                l2 += p.angmom[k].length_squared();
+                t2 += p.torque[k].length_squared();
+            }
+            let a = st.alpha;
+            let (cv, cl) = (if f2 > 0.0 { a * (v2 / f2).sqrt() } else { 0.0 }, if t2 > 0.0 { a * (l2 / t2).sqrt() } else { 0.0 });
+            let mut reach: f64 = 0.0;
+            for k in 0..n {
+                let p = &mut self.system.particles;
+                p.v[k] = (1.0 - a) * p.v[k] + cv * p.f[k];
+                p.angmom[k] = (1.0 - a) * p.angmom[k] + cl * p.torque[k];
+                let w = self.system.omega(k);
+                reach = reach.max((self.system.particles.v[k].length() + self.rim(k) * w.length()) * dt);
+            }
+            // no point of a particle moves more than dmax in one iteration
+            let h = if reach > params.dmax { dt * params.dmax / reach } else { dt };
+            for (k, m) in moved.iter_mut().enumerate() {
+                let w = self.system.omega(k);
+                let p = &mut self.system.particles;
+                let (dx, dw) = (h * p.v[k], h * w);
+                p.x[k] += dx;
+                p.q[k] = rotated(p.q[k], dw);
+                m.0 += dx;
+                m.1 += dw;
+            }
+            if self.nl.needs_rebuild(&self.system) {
+                self.rebuild_now()?;
+            }
+            self.relax_forces(&moved, h);
+            moved.iter_mut().for_each(|m| *m = (DVec3::ZERO, DVec3::ZERO));
+            out.iterations += 1;
+            (fr, tr) = self.residual_ratios();
+            self.check_state()?;
+        }
+        for k in 0..n {
+            self.system.particles.v[k] = DVec3::ZERO;
+            self.system.particles.angmom[k] = DVec3::ZERO;
+        }
+        self.ledger.w_damping += e0 - self.ledger_energy();
+        if self.servo.is_some() {
+            self.unbalanced = analysis::norm_sum(&self.system.particles.f);
+        }
+        out.converged = done(fr, tr);
+        out.force_ratio = fr;
+        out.torque_ratio = tr;
+        Ok(out)
+    }
+}
