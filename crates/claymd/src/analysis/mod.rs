@@ -100,6 +100,18 @@ pub fn kinetic(sys: &System) -> (f64, f64, [f64; 9]) {
     })
 }
 
+/// A criterion's ratio a / b of non-negative sums: +∞ for a > 0 = b, 0 for 0 / 0 (nothing to
+/// balance is balanced).
+pub fn ratio(a: f64, b: f64) -> f64 {
+    if b > 0.0 {
+        a / b
+    } else if a > 0.0 {
+        f64::INFINITY
+    } else {
+        0.0
+    }
+}
+
 /// Σ_k |f_k| over a per-particle vector field, in fixed chunks added in order (deterministic).
 pub fn norm_sum(f: &[crate::math::DVec3]) -> f64 {
     const CHUNK: usize = 1024;

@@ -71,15 +71,7 @@ impl StageState {
             m.kinetic += w.kinetic;
             m.pair_energy += w.pair_energy;
         }
-        let ratio = |a: f64, b: f64| {
-            if b > 0.0 {
-                a / b
-            } else if a > 0.0 {
-                f64::INFINITY
-            } else {
-                0.0
-            }
-        };
+        use crate::analysis::ratio;
         Equilibrium { stress: m.stress / n, force_ratio: ratio(m.unbalanced, m.force_sum), ke_ratio: ratio(m.kinetic, m.pair_energy) }
     }
 

@@ -65,16 +65,7 @@ impl Simulation {
         let n = p.len().max(1) as f64;
         let a = (0..p.len()).map(|k| self.rim(k)).sum::<f64>() / n;
         let (fu, tu, fs) = (analysis::norm_sum(&p.f), analysis::norm_sum(&p.torque), self.last.force_sum);
-        let ratio = |x: f64, scale: f64| {
-            if scale > 0.0 {
-                x / scale
-            } else if x > 0.0 {
-                f64::INFINITY
-            } else {
-                0.0
-            }
-        };
-        (ratio(fu, fs), ratio(tu, a * fs))
+        (analysis::ratio(fu, fs), analysis::ratio(tu, a * fs))
     }
 
     /// Forces and torques of the relaxation: pair forces plus friction, whose springs move by
