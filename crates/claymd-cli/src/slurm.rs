@@ -116,8 +116,8 @@ fn common_directives(w: &mut String, name: &str, opts: &Options) {
     }
 }
 
-/// The three files, as (file name, text).
-fn scripts(ex: &Expanded, set: &[String], opts: &Options, cwd: &Path, exe: &Path) -> [(String, String); 3] {
+/// The three files, as (file name, text); `todo` are the ids of the tasks not complete.
+fn scripts(ex: &Expanded, set: &[String], opts: &Options, cwd: &Path, exe: &Path, todo: &[usize]) -> [(String, String); 3] {
     let name = job_name(&ex.out);
     let logs = ex.out.join("slurm").join("logs");
     let mut task = String::new();
@@ -177,8 +177,7 @@ fn scripts(ex: &Expanded, set: &[String], opts: &Options, cwd: &Path, exe: &Path
     summ.push('\n');
 
     let p = ex.preps.len();
-    let todo_preps: Vec<usize> = (0..p).filter(|&k| !ex.preps[k].0.complete()).collect();
-    let todo_runs: Vec<usize> = (0..ex.jobs.len()).filter(|&k| !ex.jobs[k].0.complete()).map(|k| k + p).collect();
+    let (todo_preps, todo_runs): (Vec<usize>, Vec<usize>) = todo.iter().partition(|&&k| k < p);
     let throttle = opts.max_parallel.map_or_else(String::new, |k| format!("%{k}"));
     let mut sub = String::new();
     sub.push_str("#!/usr/bin/env bash\n");
@@ -240,7 +239,8 @@ pub(crate) fn submit(ex: &Expanded, set: &[String], opts: &Options, dry_run: boo
     let exe = current_exe()?;
     let dir = ex.out.join("slurm");
     std::fs::create_dir_all(dir.join("logs")).map_err(|e| claymd::Error::io(&dir, e))?;
-    let todo = ex.tasks().filter(|j| !j.complete()).count();
+    let todo_ids: Vec<usize> = ex.tasks().enumerate().filter(|(_, j)| !j.complete()).map(|(k, _)| k).collect();
+    let todo = todo_ids.len();
     let name = job_name(&ex.out);
     if !dry_run && todo > 0 {
         if let Some(active) = active_jobs(&name) {
@@ -253,7 +253,7 @@ pub(crate) fn submit(ex: &Expanded, set: &[String], opts: &Options, dry_run: boo
             }
         }
     }
-    let files = scripts(ex, set, opts, &cwd, &exe);
+    let files = scripts(ex, set, opts, &cwd, &exe, &todo_ids);
     for (f, text) in &files {
         let path = dir.join(f);
         claymd::io::write_atomic(&path, text.as_bytes())?;

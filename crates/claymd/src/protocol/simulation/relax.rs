@@ -59,11 +59,19 @@ impl Simulation {
         self.system.species[self.system.particles.kind[k] as usize].radii.max_element()
     }
 
+    /// The mean rim radius a (µm), the lever arm of the torque ratio.
+    fn mean_rim(&self) -> f64 {
+        let n = self.system.len();
+        (0..n).map(|k| self.rim(k)).sum::<f64>() / n.max(1) as f64
+    }
+
     /// The equilibrium ratios of the current forces: (Σ|F_k| / Σ|F_ij|, Σ|τ_k| / (a Σ|F_ij|)).
     pub fn residual_ratios(&self) -> (f64, f64) {
+        self.ratios_with_rim(self.mean_rim())
+    }
+
+    fn ratios_with_rim(&self, a: f64) -> (f64, f64) {
         let p = &self.system.particles;
-        let n = p.len().max(1) as f64;
-        let a = (0..p.len()).map(|k| self.rim(k)).sum::<f64>() / n;
         let (fu, tu, fs) = (analysis::norm_sum(&p.f), analysis::norm_sum(&p.torque), self.last.force_sum);
         (analysis::ratio(fu, fs), analysis::ratio(tu, a * fs))
     }
@@ -109,7 +117,10 @@ impl Simulation {
         let e0 = self.ledger_energy();
         let mut st = FireState::new(params, self.dt);
         let mut moved = vec![(DVec3::ZERO, DVec3::ZERO); n];
-        let (mut fr, mut tr) = self.residual_ratios();
+        let a_rim = self.mean_rim();
+        // ω of each particle after the mixing, for its move
+        let mut omega = vec![DVec3::ZERO; n];
+        let (mut fr, mut tr) = self.ratios_with_rim(a_rim);
         let mut out = RelaxOutcome { converged: false, stuck: false, iterations: 0, force_ratio: fr, torque_ratio: tr };
         let done = |fr: f64, tr: f64| fr <= tol.force_ratio && tr <= tol.torque_ratio;
         while !done(fr, tr) && out.iterations < tol.max_iterations {
@@ -158,15 +169,14 @@ impl Simulation {
                 let p = &mut self.system.particles;
                 p.v[k] = (1.0 - a) * p.v[k] + cv * p.f[k];
                 p.angmom[k] = (1.0 - a) * p.angmom[k] + cl * p.torque[k];
-                let w = self.system.omega(k);
-                reach = reach.max((self.system.particles.v[k].length() + self.rim(k) * w.length()) * dt);
+                omega[k] = self.system.omega(k);
+                reach = reach.max((self.system.particles.v[k].length() + self.rim(k) * omega[k].length()) * dt);
             }
             // no point of a particle moves more than dmax in one iteration
             let h = if reach > params.dmax { dt * params.dmax / reach } else { dt };
             for (k, m) in moved.iter_mut().enumerate() {
-                let w = self.system.omega(k);
                 let p = &mut self.system.particles;
-                let (dx, dw) = (h * p.v[k], h * w);
+                let (dx, dw) = (h * p.v[k], h * omega[k]);
                 p.x[k] += dx;
                 p.q[k] = rotated(p.q[k], dw);
                 m.0 += dx;
@@ -178,7 +188,7 @@ impl Simulation {
             self.relax_forces(&moved, h);
             moved.iter_mut().for_each(|m| *m = (DVec3::ZERO, DVec3::ZERO));
             out.iterations += 1;
-            (fr, tr) = self.residual_ratios();
+            (fr, tr) = self.ratios_with_rim(a_rim);
             self.check_state()?;
         }
         for k in 0..n {
