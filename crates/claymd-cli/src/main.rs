@@ -68,6 +68,10 @@ enum Command {
         /// new total step count (default: the run's run.steps)
         #[arg(long)]
         steps: Option<u64>,
+        /// change a key of the saved configuration from here on (repeatable), e.g.
+        /// --set 'stage[2].max_steps=400000' for a target that spent its budget
+        #[arg(long, value_name = "KEY=VALUE")]
+        set: Vec<String>,
         /// no progress bar or summary
         #[arg(short, long)]
         quiet: bool,
@@ -190,6 +194,10 @@ fn drive(mut d: Driver, flag: Arc<AtomicBool>, dir: &Path, quiet: bool, watch: b
         eprintln!("interrupted at step {}; continue with: claymd resume {}", summary.step, dir.display());
         return Ok(ExitCode::from(130));
     }
+    if summary.reason == StopReason::BudgetSpent {
+        eprintln!("error: {}", summary.message.as_deref().unwrap_or("a target spent its step budget"));
+        return Ok(ExitCode::from(3));
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -273,9 +281,9 @@ pub(crate) fn start_run(lc: &LoadedConfig, dir: &Path, force: bool, quiet: bool,
 }
 
 /// `claymd resume`: continue the run in `dir` from its checkpoint.
-pub(crate) fn resume_run(dir: &Path, steps: Option<u64>, quiet: bool, watch: bool) -> Result<ExitCode, claymd::Error> {
+pub(crate) fn resume_run(dir: &Path, steps: Option<u64>, set: &[String], quiet: bool, watch: bool) -> Result<ExitCode, claymd::Error> {
     let flag = interrupt_flag();
-    let d = claymd::config::resume(dir, steps)?;
+    let d = claymd::config::resume(dir, steps, set)?;
     if !quiet {
         eprintln!("resuming {} at step {} of {}", dir.display(), d.sim().system().step, d.total_steps());
     }
@@ -305,9 +313,9 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
             println!("{}: valid ({} particles, {} stage target(s))", config.display(), system.len(), plan.targets.len());
             Ok(ExitCode::SUCCESS)
         }
-        Command::Resume { dir, steps, quiet, threads, watch_parent } => {
+        Command::Resume { dir, steps, set, quiet, threads, watch_parent } => {
             set_threads(threads.unwrap_or(0));
-            resume_run(&dir, steps, quiet, watch_parent)
+            resume_run(&dir, steps, &set, quiet, watch_parent)
         }
         Command::Bench(args) => bench::run(args),
         Command::Dlvo(args) => dlvo_cmd::dlvo(args),

@@ -591,7 +591,7 @@ fn task(args: &SweepArgs, ex: &Expanded, id: usize) -> Result<ExitCode, SweepErr
             eprintln!("complete {}", job.dir.display());
             Ok(ExitCode::SUCCESS)
         }
-        State::Resume => Ok(crate::resume_run(&job.dir, None, true, false)?),
+        State::Resume => Ok(crate::resume_run(&job.dir, None, &[], true, false)?),
         State::Start => {
             let lc = LoadedConfig::from_file(&job.config, &[])?;
             Ok(crate::start_run(&lc, &job.dir, true, true, false)?)

@@ -373,6 +373,7 @@ damp_rot = 0.024
 mode = "none"
 target_kpa = 0.1
 inertial_number = 0.1
+viscous_number = 10
 [[stage]]
 kind = "prepare"
 [[stage]]
@@ -380,12 +381,14 @@ kind = "isotropic"
 p_kpa = 0.02
 window = 200
 max_steps = 4000
+on_budget = "continue"
 friction = { mu = 0.0, h_f = 0.2 }
 [[stage]]
 kind = "oedometer"
 targets_kpa = [0.05, 0.1, 0.03, 0.1, 0.2]
 window = 200
 max_steps = 2500
+on_budget = "continue"
 [output]
 thermo_every = 100
 checkpoint_every = 500

@@ -13,6 +13,8 @@ fn servo(mode: &str, target: f64) -> Simulation {
         "thermostat.random=false".into(),
         "thermostat.damp_trans=0.01".into(),
         "thermostat.damp_rot=0.01".into(),
+        // the inertial number is the limit under test, not the viscous one
+        "control.viscous_number=10".into(),
     ];
     clay_dense(3, 20, 300.0, &o).unwrap()
 }
@@ -66,12 +68,17 @@ fn isotropic_servo_strains_all_axes_equally() {
 }
 
 fn staged_config(extra: &[&str]) -> (std::path::PathBuf, claymd::config::LoadedConfig) {
+    staged_columns(20, extra)
+}
+
+/// The schedule on 3 × 3 columns of `per_col` platelets (L_z = 0.25 µm × per_col).
+fn staged_columns(per_col: usize, extra: &[&str]) -> (std::path::PathBuf, claymd::config::LoadedConfig) {
     static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let dir = std::env::temp_dir().join(format!("claymd-stages-{}-{call}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let sys = claymd::bench::clay_columns(3, 20, 99);
+    let sys = claymd::bench::clay_columns(3, per_col, 99);
     std::fs::write(dir.join("columns.data"), claymd::io::lammps_data::write(&sys, "columns")).unwrap();
     let cfg = format!(
         "{}\n[control]\nmode = \"none\"\ntarget_kpa = 1.0\ninertial_number = 0.05\n[thermostat]\nkind = \"langevin\"\nrandom = false\ndamp_trans = 0.01\ndamp_rot = 0.01\n{}",
@@ -85,14 +92,20 @@ p_kpa = 0.047
 window = 200
 max_steps = 3000
 force_ratio = 0.0
+torque_ratio = 0.0
 ke_ratio = 0.0
+creep = 0.0
+on_budget = "continue"
 [[stage]]
 kind = "oedometer"
 targets_kpa = [0.14, 0.3]
 window = 200
 max_steps = 1500
 force_ratio = 0.0
+torque_ratio = 0.0
 ke_ratio = 0.0
+creep = 0.0
+on_budget = "continue"
 friction = { mu = 0.5, h_f = 0.2 }
 [output]
 thermo_every = 100
@@ -189,7 +202,7 @@ fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
         .unwrap();
     assert_eq!(s.reason, StopReason::Interrupted);
     drop(b);
-    let mut b = claymd::config::resume(&dir.join("b"), None).unwrap();
+    let mut b = claymd::config::resume(&dir.join("b"), None, &[]).unwrap();
     b.run(&never, &mut |_, _| {}).unwrap();
     assert!(a.sim().system() == b.sim().system(), "state differs after resume");
     for f in ["curves.csv", "thermo.csv", "dump.lammpstrj"] {
@@ -220,5 +233,122 @@ fn the_equilibrium_criteria_hold_a_target_open() {
     let (fr, ke) = (col(&rows[0], "force_ratio"), col(&rows[1], "ke_ratio"));
     eprintln!("unbalanced-force ratio {fr:e}, kinetic-energy ratio {ke:e}");
     assert!(fr > 1e-12 && fr < 1.0 && ke > 1e-12, "window means are reported");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_spent_budget_stops_the_run_and_a_larger_budget_continues_the_same_target() {
+    use claymd::protocol::StopReason;
+    use std::sync::atomic::AtomicBool;
+    // the 0.3 kPa target needs more than its 1500 steps (first test); by default that stops the run
+    let (dir, lc) = staged_config(&["stage[2].on_budget=\"stop\""]);
+    let prov = claymd::io::provenance::Provenance::default();
+    let never = AtomicBool::new(false);
+    let out = dir.join("a");
+    let mut a = lc.start(&out, false, &prov).unwrap();
+    let s = a.run(&never, &mut |_, _| {}).unwrap();
+    assert_eq!(s.reason, StopReason::BudgetSpent);
+    let msg = s.message.unwrap();
+    eprintln!("{msg}");
+    assert!(msg.contains("stage 3, target 0.3 kPa (target 3 of 3): the step budget of 1500 steps is spent"), "{msg}");
+    assert!(msg.contains("force_ratio = ") && msg.contains("torque_ratio = ") && msg.contains("creep = "), "{msg}");
+    assert!(msg.contains(&format!("claymd resume {} --set 'stage[2].max_steps=3000'", out.display())), "{msg}");
+    drop(a);
+    let rows = |d: &std::path::Path| claymd::io::curves::read(&d.join("curves.csv")).unwrap();
+    assert_eq!(rows(&out).len(), 2, "the open target has no row");
+    assert!(!claymd::config::run_complete(&out).unwrap());
+    // resumed with the same budget it stops again at once
+    let mut b = claymd::config::resume(&out, None, &[]).unwrap();
+    let s = b.run(&never, &mut |_, _| {}).unwrap();
+    assert_eq!((s.reason, s.steps_done), (StopReason::BudgetSpent, 0));
+    assert!(s.message.unwrap().contains("stage 3, target 0.3 kPa"));
+    drop(b);
+    // with a larger budget (and going on at its end) the same target continues
+    let set = ["stage[2].max_steps=2500".to_string(), "stage[2].on_budget=\"continue\"".to_string()];
+    let mut b = claymd::config::resume(&out, None, &set).unwrap();
+    let s = b.run(&never, &mut |_, _| {}).unwrap();
+    assert_eq!(s.reason, StopReason::Completed);
+    let r = rows(&out);
+    assert_eq!(r.len(), 3);
+    let text = std::fs::read_to_string(out.join("curves.csv")).unwrap();
+    let last: Vec<&str> = text.lines().last().unwrap().split(',').collect();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let steps: u64 = last[header.iter().position(|h| *h == "steps").unwrap()].parse().unwrap();
+    assert!(steps > 1500 && steps <= 2500, "the target went on from its 1500 steps: {steps}");
+    assert!(std::fs::read_to_string(out.join("run.toml")).unwrap().contains("max_steps = 2500"), "run.toml has the new budget");
+    assert!(claymd::config::run_complete(&out).unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn fire_stages_reach_every_target_relaxed_and_resume_bitwise() {
+    use claymd::protocol::StopReason;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let fire = [
+        "stage[1].relax=\"fire\"",
+        "stage[2].relax=\"fire\"",
+        "stage[1].force_ratio=1e-3",
+        "stage[2].force_ratio=1e-3",
+        "stage[1].torque_ratio=1e-3",
+        "stage[2].torque_ratio=1e-3",
+        "stage[1].max_steps=200000",
+        "stage[2].max_steps=200000",
+        "stage[1].on_budget=\"stop\"",
+        "stage[2].on_budget=\"stop\"",
+        "fire.dt_max=1000",
+    ];
+    // 24 platelets per column: L_z = 6 µm leaves room to compress above 2 × (cut-off + skin)
+    let (dir, lc) = staged_columns(24, &fire);
+    let prov = claymd::io::provenance::Provenance::default();
+    let never = AtomicBool::new(false);
+    let mut a = lc.start(&dir.join("a"), false, &prov).unwrap();
+    let s = a.run(&never, &mut |_, _| {}).unwrap();
+    assert_eq!(s.reason, StopReason::Completed, "{:?}", s.message);
+    let text = std::fs::read_to_string(dir.join("a/curves.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let col = |r: &Vec<&str>, n: &str| r[header.iter().position(|h| *h == n).unwrap()].parse::<f64>().unwrap();
+    assert_eq!(rows.len(), 3);
+    let mut total = 0.0;
+    for r in &rows {
+        let (t, m) = (col(r, "target_kpa"), if col(r, "stage") == 2.0 { col(r, "p_kpa") } else { col(r, "sigma_v_kpa") });
+        eprintln!(
+            "target {t}: {m} kPa, e {}, {} iterations, force ratio {:e}, torque ratio {:e}",
+            col(r, "e"),
+            col(r, "steps"),
+            col(r, "force_ratio"),
+            col(r, "torque_ratio")
+        );
+        assert_eq!(col(r, "converged"), 1.0);
+        assert!((m - t).abs() <= 0.01 * t, "the reported stress {m} is within 1 % of {t}");
+        assert_eq!(col(r, "sigma_window_kpa"), m, "judged at rest on the stress reported");
+        assert!(col(r, "force_ratio") <= 1e-3 && col(r, "torque_ratio") <= 1e-3);
+        assert_eq!((col(r, "ke_ratio"), col(r, "creep")), (0.0, 0.0), "at rest, at a fixed box");
+        total += col(r, "steps");
+    }
+    // the targets are taken in order and every stage ends at rest
+    assert_eq!(a.sim().thermo().ke_trans + a.sim().thermo().ke_rot, 0.0);
+    assert!(col(&rows[2], "e") < col(&rows[1], "e"), "compressed to the higher target");
+    assert!(col(&rows[2], "w_friction") > 0.0, "friction acts in the oedometer stage");
+    // interrupted inside the relaxations and resumed, the run ends bit for bit the same
+    let stop = AtomicBool::new(false);
+    let mut b = lc.start(&dir.join("b"), false, &prov).unwrap();
+    let at = (0.8 * total) as u64;
+    let s = b
+        .run(&stop, &mut |step, _| {
+            if step >= at {
+                stop.store(true, Ordering::Relaxed)
+            }
+        })
+        .unwrap();
+    assert_eq!(s.reason, StopReason::Interrupted);
+    drop(b);
+    let mut b = claymd::config::resume(&dir.join("b"), None, &[]).unwrap();
+    b.run(&never, &mut |_, _| {}).unwrap();
+    assert!(a.sim().system() == b.sim().system(), "state differs after resume");
+    for f in ["curves.csv", "thermo.csv"] {
+        assert!(std::fs::read(dir.join("a").join(f)).unwrap() == std::fs::read(dir.join("b").join(f)).unwrap(), "{f} differs after resume");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -148,7 +148,7 @@ fn resumed_run_is_bitwise_identical_to_an_uninterrupted_one() {
     assert!(s.step < 300);
     drop(d);
     // simulate rows written after the checkpoint by a killed process: they must be cut back
-    let mut d = claymd::config::resume(&part, None).unwrap();
+    let mut d = claymd::config::resume(&part, None, &[]).unwrap();
     d.run(&never, &mut |_, _| {}).unwrap();
     assert!(*d.sim().system() == end_full, "final state differs after resume");
     for f in ["thermo.csv", "dump.lammpstrj"] {
@@ -181,7 +181,7 @@ fn resume_cuts_back_rows_written_after_the_checkpoint() {
     let mut f = std::fs::OpenOptions::new().append(true).open(dir2.join("thermo.csv")).unwrap();
     writeln!(f, "51,junk").unwrap();
     drop(f);
-    let mut d3 = claymd::config::resume(&dir2, Some(100)).unwrap();
+    let mut d3 = claymd::config::resume(&dir2, Some(100), &[]).unwrap();
     d3.run(&never, &mut |_, _| {}).unwrap();
     assert_eq!(std::fs::read_to_string(dir2.join("thermo.csv")).unwrap(), thermo_100);
     let _ = std::fs::remove_dir_all(&dir);

@@ -250,7 +250,7 @@ fn resumed_frictional_run_is_bitwise_identical() {
         .unwrap();
     assert_eq!(s.reason, StopReason::Interrupted);
     drop(b);
-    let mut b = claymd::config::resume(&dir.join("b"), None).unwrap();
+    let mut b = claymd::config::resume(&dir.join("b"), None, &[]).unwrap();
     assert!(b.sim().contact_history().springs().iter().any(|h| h.active), "contacts restored from the checkpoint");
     b.run(&never, &mut |_, _| {}).unwrap();
     assert!(a.sim().system() == b.sim().system(), "state differs after resume");

@@ -37,19 +37,44 @@ pub struct StageConfig {
     /// relative tolerance of the window-averaged stress
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
-    /// window of the equilibrium criterion (steps)
-    #[serde(default = "default_window")]
-    pub window: u64,
-    /// step budget per target; reaching it is reported as not converged
+    /// how each target is reached: damped `dynamics` under the servo, or `fire` (strain
+    /// increments at a fixed box, each relaxed by FIRE 2.0)
+    #[serde(default)]
+    pub relax: RelaxMethod,
+    /// window of the equilibrium criteria (steps), or `"auto"`: from the sample's inertial and
+    /// viscous relaxation times at the target stress, at least 1000 steps (dynamics only)
+    #[serde(default)]
+    pub window: Window,
+    /// step budget per target (for `fire`: FIRE iterations)
     #[serde(default = "default_max_steps")]
     pub max_steps: u64,
-    /// equilibrium: window mean of Σ_k|F_k| / Σ_pairs|F_ij| must be below this (0: off)
+    /// what a target that spends its budget does: `stop` the run (with a checkpoint, to be
+    /// continued with a larger budget) or `continue` to the next target (marked `converged = 0`)
+    #[serde(default)]
+    pub on_budget: OnBudget,
+    /// equilibrium: window mean of Σ_k|F_k| / Σ_pairs|F_ij| must be at most this (0: off)
     #[serde(default = "default_force_ratio")]
     pub force_ratio: f64,
-    /// equilibrium: window mean of the kinetic energy over the window mean of |pair energy|
-    /// must be below this (0: off)
+    /// equilibrium: window mean of Σ_k|τ_k| / (a Σ_pairs|F_ij|), a the platelet radius, must be
+    /// at most this (0: off)
+    #[serde(default = "default_force_ratio")]
+    pub torque_ratio: f64,
+    /// equilibrium: window mean of the kinetic energy (less the bath's equipartition value when
+    /// a random thermostat is on) over N σ' d³ must be at most this (0: off)
     #[serde(default = "default_ke_ratio")]
     pub ke_ratio: f64,
+    /// equilibrium: the change of the void ratio across the window, |e_last − e_first|, must
+    /// be at most this (0: off)
+    #[serde(default = "default_creep")]
+    pub creep: f64,
+    /// `fire` only: the largest box strain of one increment (per axis)
+    #[serde(default = "default_strain_increment")]
+    pub strain_increment: f64,
+    /// `fire` only: FIRE iterations after which a relaxation whose stress is more than ten
+    /// tolerances from the target is cut short by the next increment (nearer the target a
+    /// relaxation goes on until it is relaxed)
+    #[serde(default = "default_relax_iterations")]
+    pub relax_iterations: u64,
     /// inertial-number limit during this stage (replaces `control.inertial_number`)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inertial_number: Option<f64>,
@@ -67,6 +92,81 @@ fn default_force_ratio() -> f64 {
 }
 fn default_ke_ratio() -> f64 {
     1e-4
+}
+fn default_creep() -> f64 {
+    1e-3
+}
+fn default_strain_increment() -> f64 {
+    0.01
+}
+fn default_relax_iterations() -> u64 {
+    2000
+}
+
+/// How the targets of a stage are reached (docs/config.md#relaxation).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RelaxMethod {
+    /// damped dynamics under the stress servo, judged over a window
+    #[default]
+    Dynamics,
+    /// strain increments at a fixed box, each relaxed to static equilibrium by FIRE 2.0
+    Fire,
+}
+
+/// What a target does when it spends its step budget without meeting its criteria.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OnBudget {
+    /// stop the run with a message and a checkpoint
+    #[default]
+    Stop,
+    /// write the row with `converged = 0` and go on to the next target
+    Continue,
+}
+
+/// The window of the equilibrium criteria: a number of steps, or `"auto"`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Window {
+    /// from the relaxation times at the target stress (docs/model.md#equilibrium-criteria)
+    #[default]
+    Auto,
+    /// this many steps
+    Steps(u64),
+}
+
+impl Serialize for Window {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            Window::Auto => s.serialize_str("auto"),
+            Window::Steps(n) => s.serialize_u64(*n),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Window {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Window;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number of steps or \"auto\"")
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> std::result::Result<Window, E> {
+                Ok(Window::Steps(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<Window, E> {
+                u64::try_from(v).map(Window::Steps).map_err(|_| E::custom(format!("window must be ≥ 1 or \"auto\", not {v}")))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<Window, E> {
+                match v {
+                    "auto" => Ok(Window::Auto),
+                    _ => Err(E::custom(format!("window must be a number of steps or \"auto\", not \"{v}\""))),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 impl StageConfig {
@@ -88,9 +188,6 @@ impl StageConfig {
 
 fn default_tolerance() -> f64 {
     0.01
-}
-fn default_window() -> u64 {
-    1000
 }
 fn default_max_steps() -> u64 {
     1_000_000
@@ -140,6 +237,10 @@ pub struct ControlConfig {
     /// inertial-number limit of the strain rate
     #[serde(default = "default_inertial_number")]
     pub inertial_number: f64,
+    /// viscous-number limit of the strain rate, J = ε̇ ζ/(σ' d) with the drag ζ the damping
+    /// actually applies (no limit without drag)
+    #[serde(default = "default_inertial_number")]
+    pub viscous_number: f64,
     /// largest strain per step
     #[serde(default = "default_max_strain")]
     pub max_strain_per_step: f64,

@@ -63,8 +63,9 @@ impl LoadedConfig {
             friction,
             stage_friction,
             motions,
-            servo: c.control.as_ref().map(|k| servo(k, species)),
-            targets: targets(c),
+            servo: c.control.as_ref().map(|k| servo(k, species, &c.thermostat)),
+            targets: targets(c, system),
+            fire: c.fire,
             steps: c.run.steps,
             output: OutputPlan {
                 thermo_every: c.output.thermo_every,
@@ -299,14 +300,15 @@ fn motions(config: &Config, sys: &System, p: &mut Problems) -> Vec<Motion> {
     out
 }
 
-fn servo(k: &ControlConfig, species: &[Species]) -> StressServo {
-    // the inertial number uses the largest diameter and the smallest mass
-    let d = species.iter().map(|s| 2.0 * s.radii.max_element()).fold(0.0, f64::max);
-    let m = species.iter().map(|s| s.mass).fold(f64::INFINITY, f64::min);
+fn servo(k: &ControlConfig, species: &[Species], t: &ThermostatConfig) -> StressServo {
+    let (d, m) = servo_scales(species);
     StressServo {
         mode: k.mode,
         target: k.target_kpa,
         inertial_number: k.inertial_number,
+        viscous_number: k.viscous_number,
+        // the drag coefficient ζ = m/τ_t of the damping applied (none: no viscous limit)
+        drag: if t.kind == ThermostatKind::Langevin { m / t.damp_trans } else { 0.0 },
         max_strain_per_step: k.max_strain_per_step,
         stress_floor: k.stress_floor_kpa,
         diameter: d,
@@ -315,10 +317,30 @@ fn servo(k: &ControlConfig, species: &[Species]) -> StressServo {
     }
 }
 
-/// The targets of the stage schedule, in order.
-pub(super) fn targets(c: &Config) -> Vec<Target> {
+/// The number of targets of the stage schedule.
+pub(super) fn target_count(c: &Config) -> usize {
+    c.stage
+        .iter()
+        .map(|st| match st.kind {
+            StageKind::Prepare => 0,
+            StageKind::Isotropic => usize::from(st.p_kpa.is_some()),
+            StageKind::Oedometer => st.targets().len(),
+        })
+        .sum()
+}
+
+/// The targets of the stage schedule for these particles, in order, with their windows
+/// (`"auto"` resolved at the target stress) and kinetic-energy scales
+/// (docs/model.md#equilibrium-criteria).
+pub(super) fn targets(c: &Config, system: &System) -> Vec<Target> {
     let mut out = Vec::new();
     let base_inertial = c.control.as_ref().map_or(0.0, |k| k.inertial_number);
+    let floor = c.control.as_ref().map_or(0.0, |k| k.stress_floor_kpa);
+    let (d, m) = servo_scales(&system.species);
+    let n_particles = system.len() as f64;
+    let th = &c.thermostat;
+    let drag = (th.kind == ThermostatKind::Langevin).then(|| m / th.damp_trans);
+    let ke_bath = if th.kind == ThermostatKind::Langevin && th.random { 3.0 * n_particles * crate::units::kt(th.temperature) } else { 0.0 };
     for (n, st) in c.stage.iter().enumerate() {
         let (mode, list) = match (st.kind, st.p_kpa) {
             (StageKind::Prepare, _) => continue,
@@ -327,18 +349,48 @@ pub(super) fn targets(c: &Config) -> Vec<Target> {
             (StageKind::Oedometer, _) => (ControlMode::Oedometer, st.targets()),
         };
         for target in list {
+            let sref = target.max(floor);
+            let window = match st.window {
+                Window::Steps(w) => w,
+                Window::Auto => auto_window(sref, d, m, drag, c.integrator.timestep),
+            };
             out.push(Target {
                 stage: n,
                 mode,
                 target,
                 tolerance: st.tolerance,
-                window: st.window,
+                window,
                 max_steps: st.max_steps,
                 force_ratio: st.force_ratio,
+                torque_ratio: st.torque_ratio,
                 ke_ratio: st.ke_ratio,
+                creep: st.creep,
+                ke_scale: n_particles * sref * d.powi(3),
+                ke_bath,
                 inertial_number: st.inertial_number.unwrap_or(base_inertial),
+                relax: st.relax,
+                on_budget: st.on_budget,
+                strain_increment: st.strain_increment,
+                relax_iterations: st.relax_iterations,
             });
         }
     }
     out
+}
+
+/// The `"auto"` window at the reference stress σ (kPa): the longer of the inertial time
+/// √(m/(σ d)) and the viscous time ζ/(σ d) (ζ the drag coefficient, when damping is on), in
+/// steps, and at least 1000 steps.
+pub fn auto_window(sigma: f64, d: f64, m: f64, drag: Option<f64>, dt: f64) -> u64 {
+    let t_inertial = (m / (sigma * d)).sqrt();
+    let t_viscous = drag.map_or(0.0, |z| z / (sigma * d));
+    ((t_inertial.max(t_viscous) / dt).ceil() as u64).max(1000)
+}
+
+/// The diameter and mass of the servo's dimensionless numbers: the largest diameter and the
+/// smallest mass of the species.
+fn servo_scales(species: &[Species]) -> (f64, f64) {
+    let d = species.iter().map(|s| 2.0 * s.radii.max_element()).fold(0.0, f64::max);
+    let m = species.iter().map(|s| s.mass).fold(f64::INFINITY, f64::min);
+    (d, m)
 }

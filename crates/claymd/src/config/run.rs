@@ -76,12 +76,18 @@ impl LoadedConfig {
     }
 }
 
-/// Continue the run in `out_dir` from its checkpoint; `steps` replaces `run.steps` of a plain run.
-pub fn resume(out_dir: &Path, steps: Option<u64>) -> Result<Driver> {
+/// Continue the run in `out_dir` from its checkpoint; `steps` replaces `run.steps` of a plain
+/// run; `overrides` (`key=value`, as `--set`) change the saved configuration from here on,
+/// for example a larger `stage[N].max_steps` for a target that spent its budget. The changed
+/// configuration replaces `run.toml` and is saved in the following checkpoints.
+pub fn resume(out_dir: &Path, steps: Option<u64>, overrides: &[String]) -> Result<Driver> {
     let path = out_dir.join(files::CHECKPOINT);
     let saved = RunState::read(&path)?;
-    let lc = LoadedConfig::from_str(&saved.config_toml, &path.display().to_string(), out_dir, "resume", &[])?;
+    let lc = LoadedConfig::from_str(&saved.config_toml, &path.display().to_string(), out_dir, "resume", overrides)?;
     let plan = lc.plan(&saved.system)?;
+    if !overrides.is_empty() {
+        crate::io::write_atomic(&out_dir.join(files::RUN_TOML), plan.resolved_toml.as_bytes())?;
+    }
     Driver::resume(plan, saved, out_dir, steps)
 }
 
@@ -95,7 +101,7 @@ pub fn run_complete(dir: &Path) -> Result<bool> {
     let saved = RunState::read(&path)?;
     let lc = LoadedConfig::from_str(&saved.config_toml, &path.display().to_string(), dir, "check", &[])?;
     Ok(match &saved.stage {
-        Some(st) if !lc.config.stage.is_empty() => st.target >= super::plan::targets(&lc.config).len(),
+        Some(st) if !lc.config.stage.is_empty() => st.target >= super::plan::target_count(&lc.config),
         _ => saved.system.step >= lc.config.run.steps,
     })
 }

@@ -36,6 +36,9 @@ pub struct Config {
     /// box control (stress servo)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub control: Option<ControlConfig>,
+    /// FIRE 2.0 settings of stages with `relax = "fire"` (LAMMPS `min_modify` defaults)
+    #[serde(default)]
+    pub fire: crate::integrate::fire::FireParams,
     /// run length and threads
     #[serde(default)]
     pub run: RunConfig,

@@ -249,14 +249,39 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
         if !(st.tolerance.is_finite() && st.tolerance > 0.0 && st.tolerance < 1.0) {
             p.push(format!("{base}.tolerance"), st.tolerance, "must be in (0, 1)");
         }
-        if st.window == 0 || st.max_steps < st.window {
-            p.push(format!("{base}.window"), st.window, "must be ≥ 1 and ≤ max_steps");
+        if let Window::Steps(w) = st.window {
+            if w == 0 || st.max_steps < w {
+                p.push(format!("{base}.window"), w, "must be ≥ 1 and ≤ max_steps, or \"auto\"");
+            }
         }
-        if !(st.force_ratio.is_finite() && (0.0..1.0).contains(&st.force_ratio)) {
-            p.push(format!("{base}.force_ratio"), st.force_ratio, "must be in [0, 1) (0: off)");
+        if st.max_steps == 0 {
+            p.push(format!("{base}.max_steps"), st.max_steps, "must be ≥ 1");
         }
-        if !(st.ke_ratio.is_finite() && (0.0..1.0).contains(&st.ke_ratio)) {
-            p.push(format!("{base}.ke_ratio"), st.ke_ratio, "must be in [0, 1) (0: off)");
+        for (key, v) in [("force_ratio", st.force_ratio), ("torque_ratio", st.torque_ratio), ("ke_ratio", st.ke_ratio)] {
+            if !(v.is_finite() && (0.0..1.0).contains(&v)) {
+                p.push(format!("{base}.{key}"), v, "must be in [0, 1) (0: off)");
+            }
+        }
+        if !(st.creep.is_finite() && (0.0..=1.0).contains(&st.creep)) {
+            p.push(format!("{base}.creep"), st.creep, "must be in [0, 1] (a change of e; 0: off)");
+        }
+        if !(st.strain_increment.is_finite() && st.strain_increment > 0.0 && st.strain_increment <= 0.1) {
+            p.push(format!("{base}.strain_increment"), st.strain_increment, "must be in (0, 0.1]");
+        }
+        if st.relax_iterations == 0 {
+            p.push(format!("{base}.relax_iterations"), st.relax_iterations, "must be ≥ 1");
+        }
+        if st.relax == RelaxMethod::Fire {
+            if !c.motion.is_empty() {
+                p.push(format!("{base}.relax"), "\"fire\"", "FIRE relaxation does not support prescribed motion ([[motion]])");
+            }
+            if st.force_ratio == 0.0 && st.torque_ratio == 0.0 {
+                p.push(
+                    format!("{base}.force_ratio"),
+                    0,
+                    "a \"fire\" stage needs force_ratio or torque_ratio > 0 (when a relaxation is done)",
+                );
+            }
         }
         if let Some(i) = st.inertial_number {
             if !(i.is_finite() && i > 0.0 && i <= 1.0) {
@@ -273,6 +298,28 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
             validate_friction(f, &format!("{base}.friction"), &mut p);
         }
     }
+    let f = &c.fire;
+    p.range("fire.dt_max", f.dt_max, 1.0, 1000.0);
+    p.range("fire.dt_min", f.dt_min, 1e-6, 1.0);
+    if f.dt_min > f.dt_max {
+        p.push("fire.dt_min", f.dt_min, "must be ≤ fire.dt_max");
+    }
+    p.range("fire.f_inc", f.f_inc, 1.0, 2.0);
+    if !(f.f_dec > 0.0 && f.f_dec < 1.0) {
+        p.push("fire.f_dec", f.f_dec, "must be in (0, 1)");
+    }
+    if !(f.alpha0 > 0.0 && f.alpha0 < 1.0) {
+        p.push("fire.alpha0", f.alpha0, "must be in (0, 1)");
+    }
+    if !(f.f_alpha > 0.0 && f.f_alpha <= 1.0) {
+        p.push("fire.f_alpha", f.f_alpha, "must be in (0, 1]");
+    }
+    if f.max_uphill == 0 {
+        p.push("fire.max_uphill", f.max_uphill, "must be ≥ 1");
+    }
+    if !(f.dmax > 0.0 && f.dmax <= 1.0) {
+        p.push("fire.dmax", f.dmax, "must be in (0, 1] µm");
+    }
     if !c.stage.is_empty() && c.control.is_none() {
         p.push("control", "(missing)", "stages need [control] for the servo settings (mode and target come from each stage)");
     }
@@ -282,6 +329,9 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
         }
         if !(k.inertial_number.is_finite() && k.inertial_number > 0.0 && k.inertial_number <= 1.0) {
             p.push("control.inertial_number", k.inertial_number, "must be in (0, 1]");
+        }
+        if !(k.viscous_number.is_finite() && k.viscous_number > 0.0 && k.viscous_number <= 10.0) {
+            p.push("control.viscous_number", k.viscous_number, "must be in (0, 10]");
         }
         if !(k.max_strain_per_step.is_finite() && k.max_strain_per_step > 0.0 && k.max_strain_per_step <= 0.01) {
             p.push("control.max_strain_per_step", k.max_strain_per_step, "must be in (0, 0.01]");

@@ -4,7 +4,9 @@
 //! ε̇ = ε̇_max · clamp((σ − σ_t)/(b σ_ref), −1, 1), σ_ref = max(σ_t, σ_floor), b the
 //! proportional band (the relative error at which the rate saturates),
 //! with ε̇_max from the inertial-number limit I = ε̇ √(m/(σ_ref d)) ≤ I_max (docs/model.md#time-step:
-//! ε̇_max = I_max √(σ_ref d/m), d the particle diameter) and an absolute cap per step.
+//! ε̇_max = I_max √(σ_ref d/m), d the particle diameter), the viscous-number limit
+//! J = ε̇ ζ/(σ_ref d) ≤ J_max with ζ the drag coefficient of the damping applied (ε̇_max =
+//! J_max σ_ref d/ζ; docs/model.md#quasi-static-loading) and an absolute cap per step.
 //! `isotropic` strains all three axes by the same ε̇ on the mean stress p' = tr σ/3;
 //! `oedometer` (one-dimensional loading) strains only z on σ'_v = σ_zz, with L_x and L_y
 //! held exactly (zero lateral strain). Positions are remapped affinely about the box centre;
@@ -37,6 +39,10 @@ pub struct StressServo {
     pub target: f64,
     /// inertial-number limit I_max
     pub inertial_number: f64,
+    /// viscous-number limit J_max
+    pub viscous_number: f64,
+    /// drag coefficient ζ of the damping applied (pg/µs; 0: none, no viscous limit)
+    pub drag: f64,
     /// largest strain per step
     pub max_strain_per_step: f64,
     /// floor of the reference stress (kPa)
@@ -75,7 +81,10 @@ impl StressServo {
         }
         let sigma = self.measured(diag);
         let sref = self.target.max(self.stress_floor).max(1e-300);
-        let rate_max = (self.inertial_number * (sref * self.diameter / self.mass).sqrt()).min(self.max_strain_per_step / dt);
+        let mut rate_max = (self.inertial_number * (sref * self.diameter / self.mass).sqrt()).min(self.max_strain_per_step / dt);
+        if self.drag > 0.0 {
+            rate_max = rate_max.min(self.viscous_number * sref * self.diameter / self.drag);
+        }
         let rate = rate_max * ((sigma - self.target) / (self.band * sref)).clamp(-1.0, 1.0);
         let strain_rate = match self.mode {
             ControlMode::Isotropic => DVec3::splat(rate),
@@ -95,6 +104,8 @@ mod tests {
             mode: ControlMode::Oedometer,
             target: 100.0,
             inertial_number: 1e-3,
+            viscous_number: 1e-3,
+            drag: 0.0,
             max_strain_per_step: 1e-5,
             stress_floor: 0.1,
             diameter: 2.0,
@@ -112,7 +123,12 @@ mod tests {
         // at the target nothing moves
         assert_eq!(s.step(DVec3::new(0.0, 0.0, 100.0), 1e-5).strain_rate, DVec3::ZERO);
         // the absolute per-step cap wins for large inertial numbers
-        let t = StressServo { inertial_number: 10.0, ..s };
+        let t = StressServo { inertial_number: 10.0, ..s.clone() };
         assert!((t.step(DVec3::splat(1e4), 1e-5).strain_rate.z * 1e-5 - 1e-5).abs() < 1e-18);
+        // with a strong drag the viscous number J = ε̇ ζ/(σ_ref d) binds: ζ = m/0.008 µs
+        let v = StressServo { drag: 1.09 / 0.008, ..s };
+        let r = v.step(DVec3::splat(500.0), 1e-5).strain_rate.z;
+        assert!((r - 1e-3 * 100.0 * 2.0 / (1.09 / 0.008)).abs() < 1e-15, "{r}");
+        assert!(r < cap, "J binds below the inertial cap");
     }
 }

@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 
 /// Parameters of FIRE 2.0. Times are multiples of the run's time step Δt.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct FireParams {
     /// largest time step, in units of Δt (LAMMPS `tmax`)
     pub dt_max: f64,
@@ -65,8 +66,9 @@ pub enum Power {
     Stuck,
 }
 
-/// The adaptive state of FIRE 2.0: its time step and mixing parameter.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// The adaptive state of FIRE 2.0: its time step and mixing parameter (part of a checkpoint
+/// taken during a relaxation).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FireState {
     /// parameters
     pub params: FireParams,

@@ -210,7 +210,7 @@ impl Friction {
 }
 
 /// Friction totals of one force evaluation.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct FrictionSums {
     /// pairs with h ≤ h_f
     pub contacts: u64,

@@ -71,7 +71,7 @@ pub trait PairInteraction: Sync {
 }
 
 /// Totals of one force evaluation.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PairSums {
     /// total pair energy (1e-15 J)
     pub energy: f64,

@@ -24,8 +24,12 @@ pub struct CurvePoint {
     pub sigma_window: f64,
     /// window mean of Σ|F_k| over window mean of Σ|F_ij|
     pub force_ratio: f64,
-    /// window mean of the kinetic energy over window mean of |pair energy|
+    /// window mean of Σ|τ_k| over a · window mean of Σ|F_ij|
+    pub torque_ratio: f64,
+    /// window-mean excess kinetic energy over N σ_ref d³
     pub ke_ratio: f64,
+    /// |Δe| across the window
+    pub creep: f64,
 }
 
 fn sigma_v(p: &CurvePoint) -> f64 {
@@ -93,6 +97,8 @@ pub const COLUMNS: &[Column<CurvePoint>] = &[
     f!("sigma_window_kpa", "kPa", |p| p.sigma_window),
     f!("force_ratio", "", |p| p.force_ratio),
     f!("ke_ratio", "", |p| p.ke_ratio),
+    f!("torque_ratio", "", |p| p.torque_ratio),
+    f!("creep", "", |p| p.creep),
     u!("step", |p| p.thermo.step),
     f!("ff_share", "", |p| share(p, 0)),
     f!("ef_share", "", |p| share(p, 1)),
@@ -173,7 +179,9 @@ mod tests {
             converged: true,
             sigma_window: 99.5,
             force_ratio: 1e-4,
+            torque_ratio: 1e-4,
             ke_ratio: 0.0,
+            creep: 0.0,
         };
         w.write(&p).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();

@@ -8,11 +8,14 @@
 //! the same constructor.
 
 use super::plan::Plan;
-use super::simulation::{Restored, Simulation};
-use super::stage::{Outcome, StageState, WindowSample};
+use super::plan::{RelaxMethod, Target};
+use super::simulation::{FireIteration, Restored, Simulation};
+use super::stage::{Equilibrium, Outcome, StageState, WindowSample};
 use super::state::{OutputLengths, RunState};
 use crate::analysis::Thermo;
+use crate::control::ControlMode;
 use crate::error::{Error, Result};
+use crate::integrate::fire::FireState;
 use crate::io::curves::{CurvePoint, CurvesWriter};
 use crate::io::dump::DumpWriter;
 use crate::io::provenance::Provenance;
@@ -47,6 +50,9 @@ pub enum StopReason {
     Completed,
     /// interrupted (Ctrl-C); a checkpoint was written
     Interrupted,
+    /// a target spent its step budget without meeting its criteria (`on_budget = "stop"`);
+    /// a checkpoint was written and [`RunSummary::message`] says which target and why
+    BudgetSpent,
 }
 
 /// The result of a run.
@@ -62,6 +68,18 @@ pub struct RunSummary {
     pub wall_s: f64,
     /// observables at the last step
     pub last: Thermo,
+    /// for [`StopReason::BudgetSpent`]: the target, its criteria and how to continue
+    pub message: Option<String>,
+}
+
+/// What a step did to the stage schedule.
+enum StageEvent {
+    /// the current target goes on (or there is no schedule)
+    Running,
+    /// the last target closed
+    Done,
+    /// the budget of the current target is spent and the run stops (the message says why)
+    BudgetSpent(String),
 }
 
 /// The contact trace of one particle.
@@ -148,7 +166,7 @@ impl Driver {
             neighbor: saved.neighbor,
             neighbor_builds: saved.neighbor_builds,
             ledger: saved.ledger,
-            last_virial: saved.last_virial,
+            last: saved.last,
         };
         let sim = Simulation::restore(&plan, restored)?;
         let steps = steps.unwrap_or(plan.steps);
@@ -221,30 +239,83 @@ impl Driver {
                 servo.target = tg.target;
                 servo.inertial_number = tg.inertial_number;
             }
-            // upper bound for progress: the steps so far plus every remaining budget
-            let remaining: u64 = self.plan.targets[k..].iter().map(|t| t.max_steps).sum::<u64>() - steps;
-            self.total_steps = self.sim.system().step + remaining;
+            // upper bound for progress: the steps so far plus every remaining budget (at
+            // least one step while a target is open, to close it)
+            let remaining: u64 = self.plan.targets[k..].iter().map(|t| t.max_steps).sum::<u64>().saturating_sub(steps);
+            self.total_steps = self.sim.system().step + remaining.max(1);
         }
         Ok(())
     }
 
+    /// The current target when it is reached by FIRE relaxation.
+    fn fire_target(&self) -> bool {
+        self.schedule.as_ref().and_then(|s| self.plan.targets.get(s.state.target)).is_some_and(|t| t.relax == RelaxMethod::Fire)
+    }
+
+    /// One step of a `fire` target: one iteration of its relaxation (started if none is in
+    /// progress).
+    fn fire_advance(&mut self) -> Result<FireIteration> {
+        let sch = self.schedule.as_mut().expect("a fire target has a schedule");
+        let (params, dt) = (self.plan.fire, self.sim.dt());
+        let st = sch.state.quasi_static.fire.get_or_insert_with(|| FireState::new(params, dt));
+        self.sim.fire_step(st)
+    }
+
     /// After a step of a staged run: sample the criteria, and close the target when they are
-    /// met (or its budget is spent), writing its row of curves.csv. Returns true when the whole
-    /// schedule is done.
-    fn stage_step(&mut self) -> Result<bool> {
-        let Some(sch) = &mut self.schedule else { return Ok(false) };
-        let Some(tg) = self.plan.targets.get(sch.state.target) else { return Ok(true) };
-        let sim = &self.sim;
-        let (diag, ke) = sim.stress_diag_and_kinetic();
-        let stress = sim.servo().map_or(0.0, |s| s.measured(diag));
-        let sample = WindowSample {
-            stress,
-            unbalanced: sim.unbalanced(),
-            force_sum: sim.last().force_sum,
-            kinetic: ke,
-            pair_energy: sim.last().energy.abs(),
+    /// met (or its budget is spent), writing its row of curves.csv.
+    fn stage_step(&mut self, fire: Option<FireIteration>) -> Result<StageEvent> {
+        let Some(sch) = &mut self.schedule else { return Ok(StageEvent::Running) };
+        let Some(tg) = self.plan.targets.get(sch.state.target) else { return Ok(StageEvent::Done) };
+        let outcome = match fire {
+            None => {
+                let sim = &self.sim;
+                let (diag, ke) = sim.stress_diag_and_kinetic();
+                let sample = WindowSample {
+                    stress: sim.servo().map_or(0.0, |s| s.measured(diag)),
+                    unbalanced: sim.unbalanced(),
+                    torque: sim.unbalanced_torque() / sim.mean_rim(),
+                    force_sum: sim.last().force_sum,
+                    kinetic: ke,
+                    void_ratio: sim.system().domain.volume() / sim.system().solids_volume() - 1.0,
+                };
+                sch.state.record(tg, sample)
+            }
+            Some(it) => fire_judge(&mut self.sim, &mut sch.state, tg, it)?,
         };
-        let Outcome::Closed { converged, means, steps } = sch.state.record(tg, sample) else { return Ok(false) };
+        let (converged, means, steps) = match outcome {
+            Outcome::Running => return Ok(StageEvent::Running),
+            Outcome::BudgetSpent { means } => return Ok(StageEvent::BudgetSpent(self.budget_message(means))),
+            Outcome::Closed { converged, means, steps } => (converged, means, steps),
+        };
+        self.write_row(converged, means, steps)
+    }
+
+    /// The message of a target that spent its budget: which target, its criteria, how to go on.
+    fn budget_message(&self, means: Equilibrium) -> String {
+        let sch = self.schedule.as_ref().expect("a budget belongs to a schedule");
+        let tg = &self.plan.targets[sch.state.target];
+        format!(
+            "stage {}, target {} kPa (target {} of {}): the step budget of {} steps is spent without equilibrium: {}.\n\
+                     The run stopped with a checkpoint; continue this target with a larger budget:\n  \
+                     claymd resume {} --set 'stage[{}].max_steps={}'",
+            tg.stage + 1,
+            tg.target,
+            sch.state.target + 1,
+            self.plan.targets.len(),
+            tg.max_steps,
+            means.describe(tg),
+            self.out_dir.display(),
+            tg.stage,
+            2 * tg.max_steps
+        )
+    }
+
+    /// A target closed: its row of curves.csv, then the next target (or the end).
+    fn write_row(&mut self, converged: bool, means: Equilibrium, steps: u64) -> Result<StageEvent> {
+        let Some(sch) = &mut self.schedule else { return Ok(StageEvent::Done) };
+        // the state has moved on: the closed target is the one before
+        let tg = &self.plan.targets[sch.state.target - 1];
+        let sim = &self.sim;
         sch.curves.write(&CurvePoint {
             thermo: sim.thermo(),
             stage: tg.stage,
@@ -253,15 +324,17 @@ impl Driver {
             converged,
             sigma_window: means.stress,
             force_ratio: means.force_ratio,
+            torque_ratio: means.torque_ratio,
             ke_ratio: means.ke_ratio,
+            creep: means.creep,
         })?;
         let next = self.plan.targets.get(sch.state.target);
         self.stage_ended = next.is_none_or(|n| n.stage != tg.stage);
         if next.is_none() {
-            return Ok(true);
+            return Ok(StageEvent::Done);
         }
         self.apply_target()?;
-        Ok(false)
+        Ok(StageEvent::Running)
     }
 
     fn write_trace(&mut self) -> Result<()> {
@@ -283,7 +356,7 @@ impl Driver {
             neighbor_builds: sim.neighbor_list().builds,
             ledger: sim.ledger(),
             contacts: sim.contact_records(),
-            last_virial: sim.last().virial,
+            last: *sim.last(),
             stage: self.schedule.as_ref().map(|s| s.state.clone()),
             outputs: OutputLengths {
                 thermo: len(self.thermo.path())?,
@@ -308,18 +381,55 @@ impl Driver {
         let first = self.sim.system().step;
         let out = self.plan.output.clone();
         let mut reason = StopReason::Completed;
+        let mut message = None;
         if self.schedule.as_ref().is_some_and(|s| s.state.target >= self.plan.targets.len()) {
             self.total_steps = self.sim.system().step;
+        }
+        // a resumed target whose budget is still spent stops again before any step
+        if let Some(sch) = &self.schedule {
+            if let Some(tg) = self.plan.targets.get(sch.state.target) {
+                if sch.state.steps >= tg.max_steps && tg.on_budget == super::plan::OnBudget::Stop {
+                    let means = match tg.relax {
+                        RelaxMethod::Dynamics => sch.state.means(tg),
+                        RelaxMethod::Fire => {
+                            let (force_ratio, torque_ratio) = self.sim.residual_ratios();
+                            let stress = self.sim.servo().map_or(0.0, |s| s.measured(self.sim.stress_diag()));
+                            Equilibrium { stress, force_ratio, torque_ratio, ke_ratio: 0.0, creep: 0.0 }
+                        }
+                    };
+                    let message = Some(self.budget_message(means));
+                    self.checkpoint()?;
+                    return Ok(RunSummary {
+                        reason: StopReason::BudgetSpent,
+                        step: self.sim.system().step,
+                        steps_done: 0,
+                        wall_s: t0.elapsed().as_secs_f64(),
+                        last: self.sim.thermo(),
+                        message,
+                    });
+                }
+            }
         }
         while self.sim.system().step < self.total_steps {
             if interrupt.load(Ordering::Relaxed) {
                 reason = StopReason::Interrupted;
                 break;
             }
-            self.sim.step()?;
+            let fire = if self.fire_target() {
+                Some(self.fire_advance()?)
+            } else {
+                self.sim.step()?;
+                None
+            };
             let s = self.sim.system().step;
-            if self.stage_step()? {
-                self.total_steps = s;
+            match self.stage_step(fire)? {
+                StageEvent::Running => {}
+                StageEvent::Done => self.total_steps = s,
+                StageEvent::BudgetSpent(m) => {
+                    reason = StopReason::BudgetSpent;
+                    message = Some(m);
+                    self.total_steps = s;
+                }
             }
             if s % out.thermo_every == 0 || s == self.total_steps {
                 self.thermo.write(&self.sim.thermo())?;
@@ -337,6 +447,9 @@ impl Driver {
             if s % 16 == 0 || s == self.total_steps {
                 progress(s, self.total_steps);
             }
+            if reason == StopReason::BudgetSpent {
+                break;
+            }
         }
         self.checkpoint()?;
         Ok(RunSummary {
@@ -345,6 +458,46 @@ impl Driver {
             steps_done: self.sim.system().step - first,
             wall_s: t0.elapsed().as_secs_f64(),
             last: self.sim.thermo(),
+            message,
         })
     }
+}
+
+/// Judge a step of a `fire` target: while the relaxation goes on, only the budget; when it
+/// has ended (both ratios within their bounds, or FIRE stuck) the particles come to rest and
+/// the stress is read. Within tolerance and relaxed: the target is met. Otherwise the box takes
+/// the next strain increment towards the target (or, with the stress already within tolerance
+/// but FIRE stuck, a fresh relaxation starts) ([model: quasi-static loading](../../../docs/model.md#quasi-static-loading)).
+fn fire_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: FireIteration) -> Result<Outcome> {
+    st.steps += 1;
+    let ok = |x: f64, bound: f64| bound == 0.0 || x <= bound;
+    let relaxed = ok(it.force_ratio, tg.force_ratio) && ok(it.torque_ratio, tg.torque_ratio);
+    let measured = |sim: &Simulation| sim.servo().map_or(0.0, |s| s.measured(sim.stress_diag()));
+    let mut means =
+        Equilibrium { stress: measured(sim), force_ratio: it.force_ratio, torque_ratio: it.torque_ratio, ke_ratio: 0.0, creep: 0.0 };
+    let within = |s: f64| (s - tg.target).abs() <= tg.tolerance * tg.target;
+    let iterations = st.quasi_static.fire.as_ref().map_or(0, |f| f.iteration);
+    // far from the target (ten tolerances) a relaxation may be cut short; near it, only a
+    // relaxed state is judged and measured for the secant
+    let far = (means.stress - tg.target).abs() > 10.0 * tg.tolerance * tg.target;
+    let cut_short = iterations >= tg.relax_iterations && far;
+    if !(relaxed || it.stuck || cut_short) {
+        return Ok(st.budget(tg, means));
+    }
+    sim.come_to_rest();
+    means.stress = measured(sim);
+    if relaxed && tg.met(&means, means.stress) {
+        return Ok(st.close(true, means));
+    }
+    st.quasi_static.fire = None;
+    if !within(means.stress) {
+        let l = sim.system().domain.len;
+        let (x, axes) = match tg.mode {
+            ControlMode::Isotropic => ((l.x * l.y * l.z).ln() / 3.0, DVec3::ONE),
+            _ => (l.z.ln(), DVec3::Z),
+        };
+        let eps = st.quasi_static.next_increment(x, means.stress, tg.target, tg.strain_increment);
+        sim.strain_box(eps * axes)?;
+    }
+    Ok(st.budget(tg, means))
 }

@@ -2,7 +2,9 @@
 //! configuration by the `config` module (which reports all problems at once). Nothing after the
 //! plan reads the configuration or unwraps an optional key.
 
+pub use crate::config::{OnBudget, RelaxMethod};
 use crate::control::{ControlMode, StressServo};
+use crate::integrate::fire::FireParams;
 use crate::integrate::{Langevin, Rotation};
 use crate::interaction::friction::Friction;
 use crate::interaction::model::Model;
@@ -32,6 +34,8 @@ pub struct Plan {
     pub servo: Option<StressServo>,
     /// the targets of the stage schedule in order (empty: a plain run of `steps`)
     pub targets: Vec<Target>,
+    /// FIRE 2.0 settings of `relax = "fire"` stages
+    pub fire: FireParams,
     /// steps of a plain run
     pub steps: u64,
     /// what is written where
@@ -65,10 +69,41 @@ pub struct Target {
     pub max_steps: u64,
     /// bound of the window-mean unbalanced-force ratio (0: off)
     pub force_ratio: f64,
+    /// bound of the window-mean unbalanced-torque ratio (0: off)
+    pub torque_ratio: f64,
     /// bound of the window-mean kinetic-energy ratio (0: off)
     pub ke_ratio: f64,
+    /// bound of the change of e across the window (0: off)
+    pub creep: f64,
+    /// the kinetic-energy scale N σ_ref d³ (1e-15 J), σ_ref = max(target, stress floor)
+    pub ke_scale: f64,
+    /// the bath's equipartition kinetic energy 3 N kT (1e-15 J; 0 without a random force)
+    pub ke_bath: f64,
     /// inertial-number limit of the servo while this target runs
     pub inertial_number: f64,
+    /// how the target is reached
+    pub relax: RelaxMethod,
+    /// what a spent budget does
+    pub on_budget: OnBudget,
+    /// `fire`: largest box strain of one increment
+    pub strain_increment: f64,
+    /// `fire`: iterations after which a relaxation outside the stress tolerance is cut short
+    pub relax_iterations: u64,
+}
+
+impl Target {
+    /// Whether the window means meet every criterion: the window mean and the final stress
+    /// within tolerance, and each ratio at or below its bound (a bound of 0 is off).
+    pub fn met(&self, means: &crate::protocol::Equilibrium, last_stress: f64) -> bool {
+        let within = |x: f64| (x - self.target).abs() <= self.tolerance * self.target;
+        let ok = |x: f64, bound: f64| bound == 0.0 || x <= bound;
+        within(means.stress)
+            && within(last_stress)
+            && ok(means.force_ratio, self.force_ratio)
+            && ok(means.torque_ratio, self.torque_ratio)
+            && ok(means.ke_ratio, self.ke_ratio)
+            && ok(means.creep, self.creep)
+    }
 }
 
 /// A resolved `[[motion]]` (LAMMPS `fix move`, `fix setforce`, `fix addforce`).

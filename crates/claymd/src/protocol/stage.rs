@@ -1,8 +1,10 @@
 //! The stage schedule: progress through the targets, the window of samples each target is
-//! judged on, and the equilibrium criteria
-//! ([model: equilibrium criteria](../../../docs/model.md#equilibrium-criteria)).
+//! judged on, the equilibrium criteria, and the strain increments of quasi-static (`fire`)
+//! targets ([model: equilibrium criteria](../../../docs/model.md#equilibrium-criteria),
+//! [model: quasi-static loading](../../../docs/model.md#quasi-static-loading)).
 
-use super::plan::Target;
+use super::plan::{OnBudget, Target};
+use crate::integrate::fire::FireState;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
@@ -13,12 +15,14 @@ pub struct WindowSample {
     pub stress: f64,
     /// Σ_k |F_k| over particles (1e-9 N)
     pub unbalanced: f64,
+    /// Σ_k |τ_k| / a over particles, a the mean platelet radius (1e-9 N)
+    pub torque: f64,
     /// Σ_pairs |F_ij| (1e-9 N)
     pub force_sum: f64,
     /// kinetic energy, translational + rotational (1e-15 J)
     pub kinetic: f64,
-    /// |pair energy| (1e-15 J)
-    pub pair_energy: f64,
+    /// void ratio e
+    pub void_ratio: f64,
 }
 
 /// Progress through the schedule (part of the checkpoint).
@@ -30,6 +34,8 @@ pub struct StageState {
     pub steps: u64,
     /// the samples of the last `window` steps
     pub window: VecDeque<WindowSample>,
+    /// the increments and relaxation of a quasi-static (`fire`) target
+    pub quasi_static: QuasiStatic,
 }
 
 /// Window means of the equilibrium criteria.
@@ -39,8 +45,33 @@ pub struct Equilibrium {
     pub stress: f64,
     /// mean Σ_k|F_k| / mean Σ_pairs|F_ij|
     pub force_ratio: f64,
-    /// mean kinetic energy / mean |pair energy|
+    /// mean Σ_k|τ_k| / (a · mean Σ_pairs|F_ij|)
+    pub torque_ratio: f64,
+    /// (mean kinetic energy − bath equipartition, at least 0) / (N σ_ref d³)
     pub ke_ratio: f64,
+    /// |e_last − e_first| across the window
+    pub creep: f64,
+}
+
+impl Equilibrium {
+    /// The criteria as `name = value (bound)` for messages.
+    pub fn describe(&self, tg: &Target) -> String {
+        let bound = |b: f64| if b == 0.0 { "off".to_string() } else { format!("≤ {b:e}") };
+        format!(
+            "σ = {:.6e} kPa (target {} ± {}), force_ratio = {:.3e} ({}), torque_ratio = {:.3e} ({}), ke_ratio = {:.3e} ({}), creep = {:.3e} ({})",
+            self.stress,
+            tg.target,
+            tg.tolerance * tg.target,
+            self.force_ratio,
+            bound(tg.force_ratio),
+            self.torque_ratio,
+            bound(tg.torque_ratio),
+            self.ke_ratio,
+            bound(tg.ke_ratio),
+            self.creep,
+            bound(tg.creep),
+        )
+    }
 }
 
 /// How a step left the current target.
@@ -48,7 +79,8 @@ pub struct Equilibrium {
 pub enum Outcome {
     /// still running
     Running,
-    /// closed: every criterion met (`converged`) or the budget spent; the window means
+    /// closed: every criterion met (`converged`) or the budget spent with
+    /// `on_budget = "continue"`; the state moved on to the next target
     Closed {
         /// all criteria met
         converged: bool,
@@ -57,28 +89,43 @@ pub enum Outcome {
         /// steps spent on it
         steps: u64,
     },
+    /// the budget is spent and `on_budget = "stop"`: the target stays open (a resumed run
+    /// with a larger budget continues it)
+    BudgetSpent {
+        /// the window means at the end of the budget
+        means: Equilibrium,
+    },
 }
 
 impl StageState {
-    /// Window means of the criteria.
-    pub fn means(&self) -> Equilibrium {
+    /// Window means of the criteria for target `tg`.
+    pub fn means(&self, tg: &Target) -> Equilibrium {
         let n = self.window.len().max(1) as f64;
         let mut m = WindowSample::default();
         for w in &self.window {
             m.stress += w.stress;
             m.unbalanced += w.unbalanced;
+            m.torque += w.torque;
             m.force_sum += w.force_sum;
             m.kinetic += w.kinetic;
-            m.pair_energy += w.pair_energy;
         }
         use crate::analysis::ratio;
-        Equilibrium { stress: m.stress / n, force_ratio: ratio(m.unbalanced, m.force_sum), ke_ratio: ratio(m.kinetic, m.pair_energy) }
+        let creep = match (self.window.front(), self.window.back()) {
+            (Some(a), Some(b)) => (b.void_ratio - a.void_ratio).abs(),
+            _ => 0.0,
+        };
+        Equilibrium {
+            stress: m.stress / n,
+            force_ratio: ratio(m.unbalanced, m.force_sum),
+            torque_ratio: ratio(m.torque, m.force_sum),
+            ke_ratio: ratio((m.kinetic / n - tg.ke_bath).max(0.0), tg.ke_scale),
+            creep,
+        }
     }
 
     /// Add the sample of a step on target `tg` and judge it: the target closes when the window
-    /// is full and the window mean and the final stress (the one `curves.csv` reports) are both
-    /// within tolerance and every force and energy criterion is met, or when its budget is spent.
-    /// A closed target moves the state on to the next one.
+    /// is full and every criterion is met ([`Target::met`]), or when its budget is spent and
+    /// `on_budget = "continue"`. A closed target moves the state on to the next one.
     pub fn record(&mut self, tg: &Target, s: WindowSample) -> Outcome {
         self.steps += 1;
         self.window.push_back(s);
@@ -86,19 +133,76 @@ impl StageState {
             self.window.pop_front();
         }
         let full = self.window.len() as u64 == tg.window;
-        let means = self.means();
-        let within = |x: f64| (x - tg.target).abs() <= tg.tolerance * tg.target;
-        let converged = full
-            && within(means.stress)
-            && within(s.stress)
-            && (tg.force_ratio == 0.0 || means.force_ratio <= tg.force_ratio)
-            && (tg.ke_ratio == 0.0 || means.ke_ratio <= tg.ke_ratio);
-        if converged || self.steps >= tg.max_steps {
-            let steps = self.steps;
-            *self = StageState { target: self.target + 1, steps: 0, window: VecDeque::new() };
-            return Outcome::Closed { converged, means, steps };
+        let means = self.means(tg);
+        let converged = full && tg.met(&means, s.stress);
+        if converged {
+            return self.close(true, means);
         }
-        Outcome::Running
+        self.budget(tg, means)
+    }
+
+    /// At the end of a step that did not converge: whether the budget is spent, and what then.
+    pub fn budget(&mut self, tg: &Target, means: Equilibrium) -> Outcome {
+        if self.steps < tg.max_steps {
+            return Outcome::Running;
+        }
+        match tg.on_budget {
+            OnBudget::Continue => self.close(false, means),
+            OnBudget::Stop => Outcome::BudgetSpent { means },
+        }
+    }
+
+    /// Close the current target and move on; the stiffness estimate carries over.
+    pub fn close(&mut self, converged: bool, means: Equilibrium) -> Outcome {
+        let steps = self.steps;
+        let stiffness = self.quasi_static.stiffness;
+        *self = StageState {
+            target: self.target + 1,
+            steps: 0,
+            window: VecDeque::new(),
+            quasi_static: QuasiStatic { stiffness, ..QuasiStatic::default() },
+        };
+        Outcome::Closed { converged, means, steps }
+    }
+}
+
+/// Progress of a quasi-static (`fire`) target: the relaxation in progress and what the
+/// relaxed states so far say about the sample's stiffness.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct QuasiStatic {
+    /// the relaxation in progress (None: the next step starts one)
+    pub fire: Option<FireState>,
+    /// (x, σ) of the last relaxed state judged on this target: x the log strain of the
+    /// controlled axes (ln L_z, or ln V / 3), σ the controlled stress (kPa)
+    pub last: Option<(f64, f64)>,
+    /// the last secant stiffness −Δ ln σ / Δx of relaxed states (carried to the next target)
+    pub stiffness: Option<f64>,
+    /// strain increments made on this target
+    pub increments: u32,
+}
+
+impl QuasiStatic {
+    /// The strain of the next increment (per controlled axis, positive = extension) from the
+    /// relaxed state (x, σ) towards the target σ_t: a secant step on ln σ against x with the
+    /// stiffness k = −Δ ln σ / Δx of the last two relaxed states (or the previous target's),
+    /// ε = (ln σ − ln σ_t)/k, limited to ±`max`; without a usable stiffness (no contacts, σ ≤ 0,
+    /// the first increment) a full step `max` towards the target.
+    pub fn next_increment(&mut self, x: f64, sigma: f64, target: f64, max: f64) -> f64 {
+        if let Some((x0, s0)) = self.last {
+            if sigma > 0.0 && s0 > 0.0 && x != x0 {
+                let k = -(sigma.ln() - s0.ln()) / (x - x0);
+                if k.is_finite() && k > 0.0 {
+                    self.stiffness = Some(k);
+                }
+            }
+        }
+        self.last = Some((x, sigma));
+        self.increments += 1;
+        let towards = if sigma < target { -max } else { max };
+        match self.stiffness {
+            Some(k) if sigma > 0.0 => ((sigma.ln() - target.ln()) / k).clamp(-max, max),
+            _ => towards,
+        }
     }
 }
 
@@ -116,13 +220,21 @@ mod tests {
             window,
             max_steps,
             force_ratio: 1e-3,
+            torque_ratio: 0.0,
             ke_ratio: 1e-4,
+            creep: 0.0,
+            ke_scale: 1.0,
+            ke_bath: 0.0,
             inertial_number: 0.1,
+            relax: crate::config::RelaxMethod::Dynamics,
+            on_budget: OnBudget::Continue,
+            strain_increment: 0.01,
+            relax_iterations: 100,
         }
     }
 
     fn sample(stress: f64, unbalanced: f64) -> WindowSample {
-        WindowSample { stress, unbalanced, force_sum: 1.0, kinetic: 0.0, pair_energy: 1.0 }
+        WindowSample { stress, unbalanced, force_sum: 1.0, ..WindowSample::default() }
     }
 
     #[test]
@@ -150,7 +262,70 @@ mod tests {
     }
 
     #[test]
-    fn a_spent_budget_closes_the_target_as_not_converged() {
+    fn creep_torque_and_kinetic_energy_each_hold_a_target_open() {
+        let mut tg = target(2, 100);
+        tg.torque_ratio = 1e-3;
+        tg.creep = 1e-3;
+        tg.ke_bath = 0.5;
+        tg.ke_scale = 1e3;
+        let run = |samples: &[WindowSample]| {
+            let mut st = StageState::default();
+            samples.iter().map(|s| st.record(&tg, *s)).last().unwrap()
+        };
+        let ok = WindowSample { stress: 10.0, force_sum: 1.0, void_ratio: 2.0, kinetic: 0.5, ..WindowSample::default() };
+        assert!(matches!(run(&[ok, ok]), Outcome::Closed { converged: true, .. }), "the bath's equipartition energy is not excess");
+        let creeping = WindowSample { void_ratio: 2.002, ..ok };
+        assert_eq!(run(&[ok, creeping]), Outcome::Running, "e changed by 2e-3 across the window");
+        let turning = WindowSample { torque: 0.004, ..ok };
+        assert_eq!(run(&[ok, turning]), Outcome::Running, "torque ratio 2e-3");
+        let hot = WindowSample { kinetic: 0.8, ..ok };
+        assert_eq!(run(&[ok, hot]), Outcome::Running, "excess kinetic energy 0.15 / 1e3");
+    }
+
+    #[test]
+    fn a_spent_budget_stops_by_default_and_keeps_the_target_open() {
+        let mut tg = target(2, 3);
+        tg.on_budget = OnBudget::Stop;
+        let mut st = StageState::default();
+        st.record(&tg, sample(5.0, 0.0));
+        st.record(&tg, sample(5.0, 0.0));
+        match st.record(&tg, sample(5.0, 0.0)) {
+            Outcome::BudgetSpent { means } => {
+                assert_eq!(means.stress, 5.0);
+                let m = means.describe(&tg);
+                assert!(m.contains("σ = 5.000000e0 kPa (target 10 ± 0.1)") && m.contains("force_ratio = 0.000e0 (≤ 1e-3)"), "{m}");
+            }
+            o => panic!("{o:?}"),
+        }
+        assert_eq!((st.target, st.steps), (0, 3), "still on the first target");
+        // a larger budget continues it
+        tg.max_steps = 4;
+        assert_eq!(st.record(&tg, sample(5.0, 0.0)), Outcome::BudgetSpent { means: st.means(&tg) });
+    }
+
+    #[test]
+    fn increments_step_fully_without_stiffness_then_follow_the_log_secant() {
+        let mut q = QuasiStatic::default();
+        // no contacts yet: a full step in compression
+        assert_eq!(q.next_increment(0.0, 0.0, 1.0, 0.01), -0.01);
+        // σ = 0.5 at x = −0.01: still no secant (σ was 0), full step
+        assert_eq!(q.next_increment(-0.01, 0.5, 1.0, 0.01), -0.01);
+        // σ = 0.8 at x = −0.02: k = ln(1.6)/0.01 = 47; ε = ln(0.8)/k = −0.00475
+        let e = q.next_increment(-0.02, 0.8, 1.0, 0.01);
+        let k = (1.6f64).ln() / 0.01;
+        assert!((e - 0.8f64.ln() / k).abs() < 1e-12 && e < 0.0 && e > -0.01, "{e}");
+        // overshot to σ = 100: the secant of the last two states, an extension
+        let e = q.next_increment(-0.025, 100.0, 1.0, 0.01);
+        let k2 = (100.0f64 / 0.8).ln() / 0.005;
+        assert!((e - 100.0f64.ln() / k2).abs() < 1e-12 && e > 0.0, "{e}");
+        assert_eq!(q.increments, 4);
+        // a soft sample far from its target: limited to the maximum
+        let mut soft = QuasiStatic { stiffness: Some(1.0), ..QuasiStatic::default() };
+        assert_eq!(soft.next_increment(0.0, 100.0, 1.0, 0.01), 0.01, "clamped");
+    }
+
+    #[test]
+    fn a_spent_budget_with_continue_closes_the_target_as_not_converged() {
         let tg = target(2, 3);
         let mut st = StageState::default();
         st.record(&tg, sample(5.0, 0.0));

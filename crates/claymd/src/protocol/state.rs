@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Format version of [`RunState`]; bumped whenever it changes.
-pub const VERSION: u32 = 6;
+pub const VERSION: u32 = 7;
 
 /// Byte lengths of the appended outputs at the checkpoint's step; a resumed run cuts them back
 /// to these so that no row appears twice.
@@ -44,8 +44,8 @@ pub struct RunState {
     pub ledger: Ledger,
     /// active friction contacts in neighbour-list order
     pub contacts: Vec<ContactRecord>,
-    /// configurational virial of the last force evaluation (the box servo's input)
-    pub last_virial: [f64; 9],
+    /// totals of the last force evaluation (its virial is the box servo's input)
+    pub last: crate::interaction::PairSums,
     /// progress through the stage schedule
     pub stage: Option<StageState>,
     /// lengths of the appended outputs

@@ -4,7 +4,7 @@
 //! final integrate → blow-up check. The energy ledger is kept here.
 
 mod relax;
-pub use relax::{RelaxOutcome, RelaxTolerance};
+pub use relax::{FireIteration, RelaxOutcome, RelaxTolerance};
 
 use super::plan::{Motion, Plan};
 use super::prepare;
@@ -43,8 +43,8 @@ pub struct Restored {
     pub neighbor_builds: u64,
     /// energy ledger
     pub ledger: Ledger,
-    /// configurational virial of the last force evaluation (the servo's input)
-    pub last_virial: [f64; 9],
+    /// totals of the last force evaluation (its virial is the servo's input)
+    pub last: PairSums,
 }
 
 /// A system with its interaction, neighbour list, contact history and integrator settings.
@@ -66,12 +66,20 @@ pub struct Simulation {
     servo: Option<StressServo>,
     inertial_number: f64,
     unbalanced: f64,
+    unbalanced_torque: f64,
+    /// the mean rim radius a (µm), the lever arm of the torque ratio
+    rim_mean: f64,
+    /// FIRE scratch: each particle's (Δx, Δθ) since the last force evaluation, and its ω
+    moved: Vec<(DVec3, DVec3)>,
+    omega_scratch: Vec<DVec3>,
     trace: Option<(usize, std::sync::Mutex<Option<TraceRecord>>)>,
 }
 
 impl Simulation {
     /// A simulation of `system` as `plan` says (no forces computed yet: call [`setup`](Self::setup)).
     pub fn new(plan: &Plan, system: System) -> Self {
+        let n = system.len();
+        let rim_mean = (0..n).map(|k| system.species[system.particles.kind[k] as usize].radii.max_element()).sum::<f64>() / n.max(1) as f64;
         Simulation {
             system,
             model: plan.model.clone(),
@@ -91,6 +99,10 @@ impl Simulation {
             servo: plan.servo.clone(),
             inertial_number: 0.0,
             unbalanced: 0.0,
+            unbalanced_torque: 0.0,
+            rim_mean,
+            moved: Vec::new(),
+            omega_scratch: Vec::new(),
             trace: plan.output.trace.as_ref().map(|t| (t.particle, std::sync::Mutex::new(None))),
         }
     }
@@ -104,7 +116,7 @@ impl Simulation {
         sim.nl.restore(saved.neighbor, &sim.system.domain)?;
         sim.nl.builds = saved.neighbor_builds;
         sim.ledger = saved.ledger;
-        sim.last.virial = saved.last_virial;
+        sim.last = saved.last;
         sim.setup_done = true;
         Ok(sim)
     }
@@ -184,6 +196,12 @@ impl Simulation {
         self.unbalanced
     }
 
+    /// Σ_k |τ_k| of the interparticle torques of the last evaluation with box control on (the
+    /// numerator of the unbalanced-torque ratio); else 0.
+    pub fn unbalanced_torque(&self) -> f64 {
+        self.unbalanced_torque
+    }
+
     /// The stress servo, when box control is on.
     pub fn servo(&self) -> Option<&StressServo> {
         self.servo.as_ref()
@@ -221,6 +239,7 @@ impl Simulation {
         }
         if self.servo.is_some() {
             self.unbalanced = analysis::norm_sum(&self.system.particles.f);
+            self.unbalanced_torque = analysis::norm_sum(&self.system.particles.torque);
         }
         if let Some(th) = &self.thermostat {
             self.ledger.w_damping -= th.apply(&mut self.system, self.dt) * self.dt;

@@ -60,19 +60,19 @@ impl Simulation {
     }
 
     /// The mean rim radius a (µm), the lever arm of the torque ratio.
-    fn mean_rim(&self) -> f64 {
-        let n = self.system.len();
-        (0..n).map(|k| self.rim(k)).sum::<f64>() / n.max(1) as f64
+    pub fn mean_rim(&self) -> f64 {
+        self.rim_mean
     }
 
     /// The equilibrium ratios of the current forces: (Σ|F_k| / Σ|F_ij|, Σ|τ_k| / (a Σ|F_ij|)).
-    pub fn residual_ratios(&self) -> (f64, f64) {
+    pub fn residual_ratios(&mut self) -> (f64, f64) {
         self.ratios_with_rim(self.mean_rim())
     }
 
-    fn ratios_with_rim(&self, a: f64) -> (f64, f64) {
+    fn ratios_with_rim(&mut self, a: f64) -> (f64, f64) {
         let p = &self.system.particles;
         let (fu, tu, fs) = (analysis::norm_sum(&p.f), analysis::norm_sum(&p.torque), self.last.force_sum);
+        (self.unbalanced, self.unbalanced_torque) = (fu, tu);
         (analysis::ratio(fu, fs), analysis::ratio(tu, a * fs))
     }
 
@@ -110,98 +110,186 @@ impl Simulation {
     /// within `tol` (or its budget is spent, or FIRE is stuck), then leave them at rest. The
     /// step counter and clock do not advance; the forces are those of the final state.
     pub fn relax(&mut self, params: FireParams, tol: RelaxTolerance) -> Result<RelaxOutcome> {
-        if !self.motions.is_empty() {
-            return Err(Error::Protocol("relaxation (FIRE) with prescribed motions ([[motion]]) is not supported".into()));
-        }
-        let n = self.system.len();
-        let e0 = self.ledger_energy();
+        self.check_relaxable()?;
         let mut st = FireState::new(params, self.dt);
-        let mut moved = vec![(DVec3::ZERO, DVec3::ZERO); n];
         let a_rim = self.mean_rim();
-        // ω of each particle after the mixing, for its move
-        let mut omega = vec![DVec3::ZERO; n];
         let (mut fr, mut tr) = self.ratios_with_rim(a_rim);
         let mut out = RelaxOutcome { converged: false, stuck: false, iterations: 0, force_ratio: fr, torque_ratio: tr };
         let done = |fr: f64, tr: f64| fr <= tol.force_ratio && tr <= tol.torque_ratio;
         while !done(fr, tr) && out.iterations < tol.max_iterations {
-            // the power of the current velocities, translations and rotations
-            let sys = &self.system;
-            let power: f64 = (0..n).map(|k| sys.particles.f[k].dot(sys.particles.v[k]) + sys.particles.torque[k].dot(sys.omega(k))).sum();
-            let (what, back) = st.power(power);
-            match what {
-                Power::Stuck => {
-                    out.stuck = true;
-                    break;
-                }
-                Power::Restart => {
-                    // half a step back, then at rest
-                    for (k, m) in moved.iter_mut().enumerate() {
-                        let w = self.system.omega(k);
-                        let p = &mut self.system.particles;
-                        let (dx, dw) = (-0.5 * back * p.v[k], -0.5 * back * w);
-                        p.x[k] += dx;
-                        p.q[k] = rotated(p.q[k], dw);
-                        p.v[k] = DVec3::ZERO;
-                        p.angmom[k] = DVec3::ZERO;
-                        m.0 += dx;
-                        m.1 += dw;
-                    }
-                }
-                Power::Downhill => {}
+            let it = self.fire_iteration(&mut st, a_rim)?;
+            if it.stuck {
+                out.stuck = true;
+                break;
             }
-            // semi-implicit Euler: velocities from the forces, then FIRE's mixing towards them
-            let dt = st.dt;
-            let (mut v2, mut f2, mut l2, mut t2) = (0.0, 0.0, 0.0, 0.0);
-            for k in 0..n {
-                let m = self.system.mass(k);
-                let p = &mut self.system.particles;
-                p.v[k] += dt * p.f[k] / m;
-                p.angmom[k] += dt * p.torque[k];
-                v2 += p.v[k].length_squared();
-                f2 += p.f[k].length_squared();
-                l2 += p.angmom[k].length_squared();
-                t2 += p.torque[k].length_squared();
-            }
-            let a = st.alpha;
-            let (cv, cl) = (if f2 > 0.0 { a * (v2 / f2).sqrt() } else { 0.0 }, if t2 > 0.0 { a * (l2 / t2).sqrt() } else { 0.0 });
-            let mut reach: f64 = 0.0;
-            for k in 0..n {
-                let p = &mut self.system.particles;
-                p.v[k] = (1.0 - a) * p.v[k] + cv * p.f[k];
-                p.angmom[k] = (1.0 - a) * p.angmom[k] + cl * p.torque[k];
-                omega[k] = self.system.omega(k);
-                reach = reach.max((self.system.particles.v[k].length() + self.rim(k) * omega[k].length()) * dt);
-            }
-            // no point of a particle moves more than dmax in one iteration
-            let h = if reach > params.dmax { dt * params.dmax / reach } else { dt };
-            for (k, m) in moved.iter_mut().enumerate() {
-                let p = &mut self.system.particles;
-                let (dx, dw) = (h * p.v[k], h * omega[k]);
-                p.x[k] += dx;
-                p.q[k] = rotated(p.q[k], dw);
-                m.0 += dx;
-                m.1 += dw;
-            }
-            if self.nl.needs_rebuild(&self.system) {
-                self.rebuild_now()?;
-            }
-            self.relax_forces(&moved, h);
-            moved.iter_mut().for_each(|m| *m = (DVec3::ZERO, DVec3::ZERO));
             out.iterations += 1;
-            (fr, tr) = self.ratios_with_rim(a_rim);
-            self.check_state()?;
+            (fr, tr) = (it.force_ratio, it.torque_ratio);
         }
-        for k in 0..n {
-            self.system.particles.v[k] = DVec3::ZERO;
-            self.system.particles.angmom[k] = DVec3::ZERO;
-        }
-        self.ledger.w_damping += e0 - self.ledger_energy();
-        if self.servo.is_some() {
-            self.unbalanced = analysis::norm_sum(&self.system.particles.f);
-        }
+        self.come_to_rest();
         out.converged = done(fr, tr);
         out.force_ratio = fr;
         out.torque_ratio = tr;
         Ok(out)
     }
+
+    /// FIRE needs the particles free: prescribed motions are refused.
+    fn check_relaxable(&self) -> Result<()> {
+        if !self.motions.is_empty() {
+            return Err(Error::Protocol("relaxation (FIRE) with prescribed motions ([[motion]]) is not supported".into()));
+        }
+        Ok(())
+    }
+
+    /// One FIRE step of a stage schedule: one iteration of the relaxation `st`, counted as a
+    /// step of the run (the clock reads step × Δt, a pseudo-time while relaxing).
+    pub fn fire_step(&mut self, st: &mut FireState) -> Result<FireIteration> {
+        self.check_relaxable()?;
+        self.system.step += 1;
+        self.system.time = self.system.step as f64 * self.dt;
+        let a_rim = self.mean_rim();
+        self.fire_iteration(st, a_rim)
+    }
+
+    /// Zero every velocity and angular momentum, booking the kinetic energy as damping.
+    pub fn come_to_rest(&mut self) {
+        let (kt, kr, _) = analysis::kinetic(&self.system);
+        self.ledger.w_damping += kt + kr;
+        let p = &mut self.system.particles;
+        p.v.iter_mut().for_each(|v| *v = DVec3::ZERO);
+        p.angmom.iter_mut().for_each(|l| *l = DVec3::ZERO);
+    }
+
+    /// One iteration of FIRE 2.0 over translations and rotations: adapt Δt and α to the power,
+    /// step half back on an uphill step, semi-implicit Euler with the mixing, the dmax cap,
+    /// new forces (friction springs moved by the actual displacements). The energy the
+    /// iteration removes is booked as damping.
+    fn fire_iteration(&mut self, st: &mut FireState, a_rim: f64) -> Result<FireIteration> {
+        let n = self.system.len();
+        let e0 = self.ledger_energy();
+        let params = st.params;
+        let mut moved = std::mem::take(&mut self.moved);
+        let mut omega = std::mem::take(&mut self.omega_scratch);
+        moved.clear();
+        moved.resize(n, (DVec3::ZERO, DVec3::ZERO));
+        omega.resize(n, DVec3::ZERO);
+        // the power of the current velocities, translations and rotations
+        let sys = &self.system;
+        let power: f64 = (0..n).map(|k| sys.particles.f[k].dot(sys.particles.v[k]) + sys.particles.torque[k].dot(sys.omega(k))).sum();
+        let (what, back) = st.power(power);
+        match what {
+            Power::Stuck => {
+                self.moved = moved;
+                self.omega_scratch = omega;
+                let (force_ratio, torque_ratio) = self.ratios_with_rim(a_rim);
+                return Ok(FireIteration { stuck: true, force_ratio, torque_ratio });
+            }
+            Power::Restart => {
+                // half a step back, then at rest
+                for (k, m) in moved.iter_mut().enumerate() {
+                    let w = self.system.omega(k);
+                    let p = &mut self.system.particles;
+                    let (dx, dw) = (-0.5 * back * p.v[k], -0.5 * back * w);
+                    p.x[k] += dx;
+                    p.q[k] = rotated(p.q[k], dw);
+                    p.v[k] = DVec3::ZERO;
+                    p.angmom[k] = DVec3::ZERO;
+                    m.0 += dx;
+                    m.1 += dw;
+                }
+            }
+            Power::Downhill => {}
+        }
+        // semi-implicit Euler: velocities from the forces, then FIRE's mixing towards them
+        let dt = st.dt;
+        let (mut v2, mut f2, mut l2, mut t2) = (0.0, 0.0, 0.0, 0.0);
+        for k in 0..n {
+            let m = self.system.mass(k);
+            let p = &mut self.system.particles;
+            p.v[k] += dt * p.f[k] / m;
+            p.angmom[k] += dt * p.torque[k];
+            v2 += p.v[k].length_squared();
+            f2 += p.f[k].length_squared();
+            l2 += p.angmom[k].length_squared();
+            t2 += p.torque[k].length_squared();
+        }
+        let a = st.alpha;
+        let (cv, cl) = (if f2 > 0.0 { a * (v2 / f2).sqrt() } else { 0.0 }, if t2 > 0.0 { a * (l2 / t2).sqrt() } else { 0.0 });
+        let mut reach: f64 = 0.0;
+        for k in 0..n {
+            let p = &mut self.system.particles;
+            p.v[k] = (1.0 - a) * p.v[k] + cv * p.f[k];
+            p.angmom[k] = (1.0 - a) * p.angmom[k] + cl * p.torque[k];
+            omega[k] = self.system.omega(k);
+            reach = reach.max((self.system.particles.v[k].length() + self.rim(k) * omega[k].length()) * dt);
+        }
+        // no point of a particle moves more than dmax in one iteration
+        let h = if reach > params.dmax { dt * params.dmax / reach } else { dt };
+        for (k, m) in moved.iter_mut().enumerate() {
+            let p = &mut self.system.particles;
+            let (dx, dw) = (h * p.v[k], h * omega[k]);
+            p.x[k] += dx;
+            p.q[k] = rotated(p.q[k], dw);
+            m.0 += dx;
+            m.1 += dw;
+        }
+        if self.nl.needs_rebuild(&self.system) {
+            self.rebuild_now()?;
+        }
+        self.relax_forces(&moved, h);
+        self.moved = moved;
+        self.omega_scratch = omega;
+        let (force_ratio, torque_ratio) = self.ratios_with_rim(a_rim);
+        self.ledger.w_damping += e0 - self.ledger_energy();
+        self.check_state()?;
+        Ok(FireIteration { stuck: false, force_ratio, torque_ratio })
+    }
+
+    /// Strain the box by `eps` per axis at once (L_a → L_a (1 + ε_a)), remapping the positions
+    /// affinely, as one increment of a quasi-static stage. The friction springs see the affine
+    /// part of the relative motion as over a step (`affine_slip`); the box work is booked with
+    /// the trapezoidal rule, −½ Σ_a (W_aa before + W_aa after) ε_a, and the forces are those of
+    /// the strained state, the particles at rest.
+    pub fn strain_box(&mut self, eps: DVec3) -> Result<()> {
+        let w0 = self.last.virial;
+        let new_len = self.system.domain.len * (DVec3::ONE + eps);
+        let mut x = std::mem::take(&mut self.system.particles.x);
+        self.system.domain.deform(new_len, &mut x);
+        self.system.particles.x = x;
+        self.nl.check_box(&self.system.domain)?;
+        if self.nl.needs_rebuild(&self.system) {
+            self.rebuild_now()?;
+        }
+        let n = self.system.len();
+        if let Some(fr) = &self.friction {
+            // the springs take the affine motion over one pseudo-step h (no particle moves
+            // relative to the affine field, so there is no damping force); then the forces
+            // are evaluated again without motion, at rest
+            let h = self.dt;
+            self.kinematics.clear();
+            self.kinematics.resize(n, (DVec3::ZERO, DVec3::ZERO));
+            let fs = FrictionStep { friction: fr, kinematics: &self.kinematics, strain_rate: eps / h, dt: h, increment: true, trace: None };
+            self.last = self.model.compute(&mut self.system, &self.nl, Some((&fs, &mut self.contacts)));
+            self.ledger.w_friction += self.last.friction.dissipated;
+        }
+        self.moved.clear();
+        self.moved.resize(n, (DVec3::ZERO, DVec3::ZERO));
+        let moved = std::mem::take(&mut self.moved);
+        self.relax_forces(&moved, self.dt);
+        self.moved = moved;
+        let w1 = self.last.virial;
+        self.ledger.w_box -= 0.5 * ((w0[0] + w1[0]) * eps.x + (w0[4] + w1[4]) * eps.y + (w0[8] + w1[8]) * eps.z);
+        self.strain_rate = DVec3::ZERO;
+        self.check_state()
+    }
+}
+
+/// What one FIRE iteration left.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FireIteration {
+    /// FIRE gave up (too many uphill steps in a row); nothing moved
+    pub stuck: bool,
+    /// Σ_k|F_k| / Σ_pairs|F_ij| after it
+    pub force_ratio: f64,
+    /// Σ_k|τ_k| / (a Σ_pairs|F_ij|) after it
+    pub torque_ratio: f64,
 }
