@@ -187,3 +187,58 @@ fn resume_cuts_back_rows_written_after_the_checkpoint() {
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&dir2);
 }
+
+#[test]
+fn local_damping_reduces_a_constant_force_by_its_coefficient_and_only_removes_energy() {
+    // isolated platelets (5 µm apart, beyond the cut-off); particle 1 pushed by a constant
+    // force from rest. With F ← F − α|F| sgn(v): the setup force is undamped (at rest, sgn 0 = 0),
+    // every later one is F(1 − α), so velocity Verlet gives exactly
+    // v_n = (F/m) Δt (n (1 − α) + α/2).
+    let cfg = r#"
+[system.lattice]
+n = [3, 3, 3]
+spacing = 5.0
+diameters = [2.0, 2.0, 0.2]
+density = 2.6
+orientation = "random"
+seed = 3
+[interaction]
+kind = "clay"
+preset = "kaolinite-ph8"
+[integrator]
+timestep = 0.00002
+[thermostat]
+kind = "local"
+coefficient = 0.2
+[[motion]]
+ids = [1]
+add_force = [0.5, 0.0, -0.25]
+"#;
+    let lc = claymd::config::LoadedConfig::from_str(cfg, "<local>", std::path::Path::new("."), "local", &[]).unwrap();
+    let (plan, sys) = lc.check().unwrap();
+    let mut sim = claymd::protocol::Simulation::new(&plan, sys);
+    sim.setup().unwrap();
+    let k = sim.system().particles.id.iter().position(|&id| id == 1).unwrap();
+    let (m, dt, a) = (sim.system().mass(k), sim.dt(), 0.2);
+    let f = claymd::math::DVec3::new(0.5, 0.0, -0.25);
+    let mut w_prev = 0.0;
+    for n in 1..=200u32 {
+        sim.step().unwrap();
+        let v = sim.system().particles.v[k];
+        let expect = f / m * dt * (f64::from(n) * (1.0 - a) + 0.5 * a);
+        assert!((v - expect).length() <= 1e-12 * expect.length(), "step {n}: v = {v:?}, expected {expect:?}");
+        let w = sim.ledger().w_damping;
+        assert!(w >= w_prev, "local damping only removes energy");
+        w_prev = w;
+    }
+    // the work removed is α of the work done: the kinetic energy is (1 − α) of F·Δx, up to the
+    // first half step's undamped push
+    let t = sim.thermo();
+    let ke = t.ke_trans + t.ke_rot;
+    assert!(ke > 0.0 && (w_prev / ke - a / (1.0 - a)).abs() < 2e-2, "w_damping {w_prev:e} vs KE {ke:e}");
+    for (j, v) in sim.system().particles.v.iter().enumerate() {
+        if j != k {
+            assert_eq!(*v, claymd::math::DVec3::ZERO, "an isolated platelet at rest stays at rest");
+        }
+    }
+}

@@ -6,7 +6,7 @@ use super::validate::Problems;
 use super::*;
 use crate::control::{ControlMode, StressServo};
 use crate::error::{Error, Result};
-use crate::integrate::Langevin;
+use crate::integrate::{Damping, Langevin, LocalDamping};
 use crate::interaction::clay::{Clay, ClayParams, DomainPair, RadialParams};
 use crate::interaction::friction::{Friction, FrictionLaw};
 use crate::interaction::gay_berne::{GayBerne, GbPairCoeff, GbType};
@@ -52,13 +52,17 @@ impl LoadedConfig {
             model,
             dt: c.integrator.timestep,
             rotation: c.integrator.rotation,
-            thermostat: (t.kind == ThermostatKind::Langevin).then_some(Langevin {
-                temperature: t.temperature,
-                damp_trans: t.damp_trans,
-                damp_rot: t.damp_rot,
-                random: t.random,
-                seed: t.seed,
-            }),
+            thermostat: match t.kind {
+                ThermostatKind::None => None,
+                ThermostatKind::Langevin => Some(Damping::Langevin(Langevin {
+                    temperature: t.temperature,
+                    damp_trans: t.damp_trans,
+                    damp_rot: t.damp_rot,
+                    random: t.random,
+                    seed: t.seed,
+                })),
+                ThermostatKind::Local => Some(Damping::Local(LocalDamping { coefficient: t.coefficient })),
+            },
             skin: c.neighbor.skin,
             friction,
             stage_friction,

@@ -280,13 +280,15 @@ pub enum ThermostatKind {
     None,
     /// Langevin damping on translation and rotation
     Langevin,
+    /// Cundall's local (non-viscous) damping of the net force and torque, `coefficient`
+    Local,
 }
 
 /// `[thermostat]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ThermostatConfig {
-    /// `none` or `langevin`
+    /// `none`, `langevin` or `local`
     #[serde(default)]
     pub kind: ThermostatKind,
     /// bath temperature (K)
@@ -304,6 +306,13 @@ pub struct ThermostatConfig {
     /// seed of the counter-based random stream
     #[serde(default = "default_seed")]
     pub seed: u64,
+    /// `local`: the damping coefficient α (Yade's default 0.2)
+    #[serde(default = "default_local_damping")]
+    pub coefficient: f64,
+}
+
+fn default_local_damping() -> f64 {
+    0.2
 }
 
 impl Default for ThermostatConfig {
@@ -315,6 +324,7 @@ impl Default for ThermostatConfig {
             damp_rot: default_damp(),
             random: true,
             seed: default_seed(),
+            coefficient: default_local_damping(),
         }
     }
 }

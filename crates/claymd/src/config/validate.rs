@@ -385,6 +385,9 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
         p.positive("thermostat.damp_trans", t.damp_trans);
         p.positive("thermostat.damp_rot", t.damp_rot);
     }
+    if t.kind == ThermostatKind::Local && !(t.coefficient.is_finite() && (0.0..1.0).contains(&t.coefficient)) {
+        p.push("thermostat.coefficient", t.coefficient, "must be in [0, 1)");
+    }
     if !(c.neighbor.skin.is_finite() && c.neighbor.skin >= 0.0 && c.neighbor.skin <= 10.0) {
         p.push("neighbor.skin", c.neighbor.skin, "must be in [0, 10] µm");
     }

@@ -5,7 +5,7 @@
 pub use crate::config::{OnBudget, RelaxMethod};
 use crate::control::{ControlMode, StressServo};
 use crate::integrate::fire::FireParams;
-use crate::integrate::{Langevin, Rotation};
+use crate::integrate::{Damping, Rotation};
 use crate::interaction::friction::Friction;
 use crate::interaction::model::Model;
 use crate::io::dump::DumpColumn;
@@ -21,7 +21,7 @@ pub struct Plan {
     /// rotation scheme
     pub rotation: Rotation,
     /// damping or thermostat, when on
-    pub thermostat: Option<Langevin>,
+    pub thermostat: Option<Damping>,
     /// Verlet skin (µm)
     pub skin: f64,
     /// the friction of a plain run (`[friction]`), when on

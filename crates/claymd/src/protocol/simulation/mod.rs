@@ -11,7 +11,7 @@ use super::prepare;
 use crate::analysis::{self, Thermo};
 use crate::control::StressServo;
 use crate::error::{Error, Result};
-use crate::integrate::{final_integrate, initial_integrate, Langevin, Rotation};
+use crate::integrate::{final_integrate, initial_integrate, Damping, Rotation};
 use crate::interaction::friction::{Friction, FrictionStep, TraceRecord};
 use crate::interaction::model::Model;
 use crate::interaction::PairSums;
@@ -54,7 +54,7 @@ pub struct Simulation {
     nl: NeighborList,
     dt: f64,
     rotation: Rotation,
-    thermostat: Option<Langevin>,
+    thermostat: Option<Damping>,
     last: PairSums,
     ledger: Ledger,
     friction: Option<Friction>,
@@ -241,10 +241,14 @@ impl Simulation {
             self.unbalanced = analysis::norm_sum(&self.system.particles.f);
             self.unbalanced_torque = analysis::norm_sum(&self.system.particles.torque);
         }
-        if let Some(th) = &self.thermostat {
+        if let Some(Damping::Langevin(th)) = &self.thermostat {
             self.ledger.w_damping -= th.apply(&mut self.system, self.dt) * self.dt;
         }
         self.motion_forces();
+        // local damping acts on the whole net force, the added external forces included
+        if let Some(Damping::Local(ld)) = &self.thermostat {
+            self.ledger.w_damping -= ld.apply(&mut self.system) * self.dt;
+        }
     }
 
     /// Prescribed motion, force part: discard the forces of prescribed components (fix
