@@ -31,10 +31,17 @@ fn help_lists_the_subcommands() {
     }
 }
 
-/// The built-in default with small step budgets: the same path (prepare, isotropic, the
-/// unload–reload loop) in seconds.
-const SHORT: [&str; 5] =
-    ["stage[1].max_steps=3000", "stage[1].window=200", "stage[2].max_steps=800", "stage[2].window=200", "output.dump.every=2000"];
+/// The built-in default with small step budgets that go on when spent: the same path (prepare,
+/// isotropic, the unload–reload loop) in seconds.
+const SHORT: [&str; 7] = [
+    "stage[1].max_steps=3000",
+    "stage[1].on_budget=\"continue\"",
+    "stage[1].relax_iterations=200",
+    "stage[2].max_steps=800",
+    "stage[2].on_budget=\"continue\"",
+    "stage[2].relax_iterations=100",
+    "output.dump.every=2000",
+];
 
 #[test]
 fn default_run_is_a_compression_experiment_with_curves_figures_and_pictures() {
@@ -64,16 +71,43 @@ fn default_run_is_a_compression_experiment_with_curves_figures_and_pictures() {
     }
     let rows = claymd::io::curves::read(&out.join("curves.csv")).unwrap();
     let targets: Vec<f64> = rows.iter().map(|r| r.target).collect();
-    assert_eq!(targets, vec![0.1, 1.0, 10.0, 100.0, 200.0, 50.0, 10.0, 50.0, 200.0, 1000.0]);
+    assert_eq!(targets, vec![0.1, 10.0, 100.0, 200.0, 50.0, 10.0, 50.0, 200.0, 1000.0]);
     assert!(rows.iter().all(|r| r.e.is_finite() && r.k0.is_finite() && r.sigma_v.is_finite()));
     let b = claymd::analysis::curves::branches(&rows);
-    assert_eq!((b.a(), b.b(), b.c()), (Some(4), Some(6), Some(9)), "A = 200 kPa, B = 10 kPa, C = 1000 kPa");
+    assert_eq!((b.a(), b.b(), b.c()), (Some(3), Some(5), Some(8)), "A = 200 kPa, B = 10 kPa, C = 1000 kPa");
     assert!(rows.windows(2).all(|w| w[1].step > w[0].step) && rows[0].step > 0, "rows carry their step");
     // a frame at the end of each stage, for its picture
     let dump = std::fs::read_to_string(out.join("dump.lammpstrj")).unwrap();
-    for r in [&rows[0], &rows[9]] {
+    for r in [&rows[0], &rows[8]] {
         assert!(dump.contains(&format!("ITEM: TIMESTEP\n{}\n", r.step)), "no frame at step {}", r.step);
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_built_in_default_reaches_every_target_in_equilibrium() {
+    // the whole built-in default, as `claymd run` gives it (about 2 minutes on 2 cores): every
+    // target converged, the isotropic stage at p' = 0.1 kPa, swelling on unloading
+    let dir = temp_dir("default-full");
+    let o = claymd(&["run", "--quiet"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.join("runs/default");
+    let rows = claymd::io::curves::read(&out.join("curves.csv")).unwrap();
+    assert_eq!(rows.len(), 9);
+    assert!(rows.iter().all(|r| r.converged), "every target converged");
+    let text = std::fs::read_to_string(out.join("curves.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |line: &str, n: &str| -> f64 { line.split(',').nth(header.iter().position(|h| *h == n).unwrap()).unwrap().parse().unwrap() };
+    let lines: Vec<&str> = text.lines().skip(1).collect();
+    let p0 = col(lines[0], "p_kpa");
+    assert!((p0 - 0.1).abs() <= 0.01 * 0.1, "isotropic stage at p' = {p0} kPa");
+    for l in &lines {
+        assert!(col(l, "force_ratio") <= 1e-3 && col(l, "torque_ratio") <= 1e-3, "{l}");
+    }
+    let b = claymd::analysis::curves::branches(&rows);
+    let cs = claymd::analysis::curves::swelling_index(&rows, &b).unwrap();
+    assert!(cs > 0.0, "the sample swells on unloading: C_s = {cs}");
+    assert!(col(lines[8], "w_friction") > 0.0, "friction acted in the loading stage");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

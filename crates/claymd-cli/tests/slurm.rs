@@ -38,9 +38,15 @@ impl Cluster {
         Some(Cluster { dir: dir.to_path_buf(), conf: dir.join("slurm.conf") })
     }
 
-    fn squeue(&self) -> String {
+    /// The queue, or None when squeue failed (a busy controller times out: that is not an
+    /// empty queue).
+    fn try_squeue(&self) -> Option<String> {
         let o = Command::new("squeue").args(["--noheader", "--format=%i %T"]).env("SLURM_CONF", &self.conf).output().expect("squeue");
-        String::from_utf8_lossy(&o.stdout).to_string()
+        o.status.success().then(|| String::from_utf8_lossy(&o.stdout).to_string())
+    }
+
+    fn squeue(&self) -> String {
+        self.try_squeue().unwrap_or_else(|| "(squeue failed)".to_string())
     }
 
     /// Wait until no job is queued or running.

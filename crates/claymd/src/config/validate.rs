@@ -299,7 +299,7 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
         }
     }
     let f = &c.fire;
-    p.range("fire.dt_max", f.dt_max, 1.0, 1000.0);
+    p.range("fire.dt_max", f.dt_max, 1.0, 1e4);
     p.range("fire.dt_min", f.dt_min, 1e-6, 1.0);
     if f.dt_min > f.dt_max {
         p.push("fire.dt_min", f.dt_min, "must be ≤ fire.dt_max");

@@ -202,6 +202,14 @@ pub struct Friction {
 }
 
 impl Friction {
+    /// The same model without tangential damping (γ_t = 0 for every type pair), for
+    /// relaxations, whose velocities are not physical.
+    pub fn without_damping(&self) -> Friction {
+        let mut f = self.clone();
+        f.laws.iter_mut().for_each(|l| l.gamma_t = 0.0);
+        f
+    }
+
     /// The law of a type pair.
     #[inline]
     pub fn law(&self, ki: u32, kj: u32) -> &FrictionLaw {

@@ -482,7 +482,15 @@ fn fire_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: FireIt
     let far = (means.stress - tg.target).abs() > 10.0 * tg.tolerance * tg.target;
     let cut_short = iterations >= tg.relax_iterations && far;
     if !(relaxed || it.stuck || cut_short) {
-        return Ok(st.budget(tg, means));
+        return Ok(match st.budget(tg, means) {
+            // a target closed unconverged (`on_budget = "continue"`) is reported at rest
+            Outcome::Closed { converged, steps, .. } => {
+                sim.come_to_rest();
+                means.stress = measured(sim);
+                Outcome::Closed { converged, means, steps }
+            }
+            o => o,
+        });
     }
     sim.come_to_rest();
     means.stress = measured(sim);

@@ -58,6 +58,9 @@ pub struct Simulation {
     last: PairSums,
     ledger: Ledger,
     friction: Option<Friction>,
+    /// the friction of relaxations and strain increments: `friction` without its tangential
+    /// damping (a rate term; FIRE's velocities are not physical)
+    friction_static: Option<Friction>,
     contacts: ContactHistory,
     strain_rate: DVec3,
     kinematics: Vec<(DVec3, DVec3)>,
@@ -91,6 +94,7 @@ impl Simulation {
             ledger: Ledger::default(),
             // the top-level friction; a stage schedule switches to its own when the first target starts
             friction: plan.friction.clone(),
+            friction_static: plan.friction.as_ref().map(Friction::without_damping),
             contacts: ContactHistory::default(),
             strain_rate: DVec3::ZERO,
             kinematics: Vec::new(),
@@ -113,6 +117,7 @@ impl Simulation {
     pub fn restore(plan: &Plan, saved: Restored) -> Result<Self> {
         let mut sim = Simulation::new(plan, saved.system);
         sim.friction = None;
+        sim.friction_static = None;
         sim.nl.restore(saved.neighbor, &sim.system.domain)?;
         sim.nl.builds = saved.neighbor_builds;
         sim.ledger = saved.ledger;
@@ -325,6 +330,7 @@ impl Simulation {
             }
             (None, None) => self.contacts.clear(),
         }
+        self.friction_static = friction.as_ref().map(Friction::without_damping);
         self.friction = friction;
     }
 

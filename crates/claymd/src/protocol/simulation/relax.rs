@@ -78,9 +78,10 @@ impl Simulation {
 
     /// Forces and torques of the relaxation: pair forces plus friction, whose springs move by
     /// `moved` (Δx, Δθ per particle since the last evaluation) over the pseudo-time `h`;
-    /// no thermostat.
+    /// no thermostat, and no tangential damping γ_t (a rate term, meaningless for FIRE's
+    /// pseudo-velocities).
     fn relax_forces(&mut self, moved: &[(DVec3, DVec3)], h: f64) {
-        match &self.friction {
+        match &self.friction_static {
             Some(fr) => {
                 self.kinematics.clear();
                 self.kinematics.extend(moved.iter().map(|(dx, dw)| (*dx / h, *dw / h)));
@@ -260,7 +261,7 @@ impl Simulation {
             self.rebuild_now()?;
         }
         let n = self.system.len();
-        if let Some(fr) = &self.friction {
+        if let Some(fr) = &self.friction_static {
             // the springs take the affine motion over one pseudo-step h (no particle moves
             // relative to the affine field, so there is no damping force); then the forces
             // are evaluated again without motion, at rest
