@@ -504,11 +504,16 @@ fn sweep(args: &SweepArgs) -> Result<ExitCode, SweepError> {
     }
     let (parallel, threads) = (args.jobs.unwrap_or(ex.sf.jobs), args.threads.unwrap_or(ex.sf.threads));
     let prep_jobs: Vec<Job> = ex.preps.iter().map(|p| p.0.clone()).collect();
-    let jobs: Vec<Job> = ex.jobs.iter().map(|p| p.0.clone()).collect();
     let mut failed = execute(&prep_jobs, parallel, threads)?;
-    if failed.is_empty() {
-        failed.extend(execute(&jobs, parallel, threads)?);
+    // the runs whose preparation finished; those of a failed one are skipped, not started
+    let mut jobs = Vec::new();
+    for (job, text) in &ex.jobs {
+        match branch_source(text) {
+            Some(prep) if failed.contains(&prep) => eprintln!("skipped {} (its preparation {} failed)", job.dir.display(), prep.display()),
+            _ => jobs.push(job.clone()),
+        }
     }
+    failed.extend(execute(&jobs, parallel, threads)?);
     write_summary(&ex)?;
     if failed.is_empty() {
         Ok(ExitCode::SUCCESS)
@@ -516,6 +521,12 @@ fn sweep(args: &SweepArgs) -> Result<ExitCode, SweepError> {
         Err(format!("{} run(s) failed: {}", failed.len(), failed.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", "))
             .into())
     }
+}
+
+/// The preparation folder a branch's configuration starts from (`stage[0].from`), if any.
+fn branch_source(text: &str) -> Option<PathBuf> {
+    let t: toml::Table = text.parse().ok()?;
+    t.get("stage")?.as_array()?.first()?.get("from")?.as_str().map(PathBuf::from)
 }
 
 /// `summary.csv` and the overlay plots of every run that has curves.

@@ -443,6 +443,31 @@ fn tiny_sweep(dir: &Path, out: &str) -> PathBuf {
     f
 }
 
+#[test]
+fn a_failed_preparation_skips_only_its_own_branches() {
+    // two preparations that differ in what a spent budget does: `stop` ends that preparation
+    // unfinished (its isotropic target is not met in 4000 steps), `continue` finishes; the
+    // branches of the finished one still run
+    let dir = temp_dir("sweep-prep-fails");
+    std::fs::write(dir.join("tiny.toml"), TINY).unwrap();
+    std::fs::write(
+        dir.join("s.toml"),
+        "config = \"tiny.toml\"\noutput = \"out\"\njobs = 2\nthreads = 1\nshared_stages = 2\n[axes]\n\"friction.mu\" = [0.0, 1.0]\n[axes.budget]\ngoes_on = ['stage[1].on_budget=\"continue\"']\nstops = ['stage[1].on_budget=\"stop\"']\n",
+    )
+    .unwrap();
+    let o = claymd(&["sweep", "s.toml"], &dir);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "{err}");
+    assert_eq!(err.matches("skipped ").count(), 2, "the two branches of the stopped preparation: {err}");
+    assert!(err.contains("1 run(s) failed"), "{err}");
+    for mu in ["0.0", "1.0"] {
+        let (on, stop) = (dir.join(format!("out/budget=goes_on_mu={mu}")), dir.join(format!("out/budget=stops_mu={mu}")));
+        assert!(claymd::config::run_complete(&on).unwrap(), "{} finished", on.display());
+        assert!(!stop.join("checkpoint.bin").exists(), "{} never started", stop.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Whether a `checkpoint.bin` lies anywhere under `root`, tolerating folders that appear or
 /// vanish while the sweep runs.
 fn has_checkpoint(root: &Path) -> bool {
