@@ -119,10 +119,34 @@ every = 1000
     (dir, lc)
 }
 
-#[test]
-fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
+/// Start `lc` again in `dir/b`, interrupt it at step `at`, resume it from its checkpoint, and
+/// check that its end state and `files` equal those of the uninterrupted run `a` (in `dir/a`).
+fn assert_resumes_bitwise(lc: &claymd::config::LoadedConfig, dir: &std::path::Path, a: &claymd::protocol::Driver, at: u64, files: &[&str]) {
     use claymd::protocol::StopReason;
     use std::sync::atomic::{AtomicBool, Ordering};
+    let prov = claymd::io::provenance::Provenance::default();
+    let stop = AtomicBool::new(false);
+    let mut b = lc.start(&dir.join("b"), false, &prov).unwrap();
+    let s = b
+        .run(&stop, &mut |step, _| {
+            if step >= at {
+                stop.store(true, Ordering::Relaxed)
+            }
+        })
+        .unwrap();
+    assert_eq!(s.reason, StopReason::Interrupted);
+    drop(b);
+    let mut b = claymd::config::resume(&dir.join("b"), None, &[]).unwrap();
+    b.run(&AtomicBool::new(false), &mut |_, _| {}).unwrap();
+    assert!(a.sim().system() == b.sim().system(), "state differs after resume");
+    for f in files {
+        assert!(std::fs::read(dir.join("a").join(f)).unwrap() == std::fs::read(dir.join("b").join(f)).unwrap(), "{f} differs after resume");
+    }
+}
+
+#[test]
+fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
+    use std::sync::atomic::AtomicBool;
     let (dir, lc) = staged_config(&[]);
     let prov = claymd::io::provenance::Provenance::default();
     let never = AtomicBool::new(false);
@@ -190,24 +214,8 @@ fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
     // targets near the sample's stress converge; 0.3 kPa needs more strain than 1500 steps give
     assert_eq!(rows.iter().map(|r| col(r, "converged")).collect::<Vec<_>>(), vec![1.0, 1.0, 0.0]);
     // the same schedule interrupted inside the second stage and resumed ends identically
-    let stop = AtomicBool::new(false);
-    let mut b = lc.start(&dir.join("b"), false, &prov).unwrap();
-    let steps_a = a.sim().system().step;
-    let s = b
-        .run(&stop, &mut |step, _| {
-            if step >= steps_a - 700 {
-                stop.store(true, Ordering::Relaxed)
-            }
-        })
-        .unwrap();
-    assert_eq!(s.reason, StopReason::Interrupted);
-    drop(b);
-    let mut b = claymd::config::resume(&dir.join("b"), None, &[]).unwrap();
-    b.run(&never, &mut |_, _| {}).unwrap();
-    assert!(a.sim().system() == b.sim().system(), "state differs after resume");
-    for f in ["curves.csv", "thermo.csv", "dump.lammpstrj"] {
-        assert!(std::fs::read(dir.join("a").join(f)).unwrap() == std::fs::read(dir.join("b").join(f)).unwrap(), "{f} differs after resume");
-    }
+    let at = a.sim().system().step - 700;
+    assert_resumes_bitwise(&lc, &dir, &a, at, &["curves.csv", "thermo.csv", "dump.lammpstrj"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -283,7 +291,7 @@ fn a_spent_budget_stops_the_run_and_a_larger_budget_continues_the_same_target() 
 #[test]
 fn fire_stages_reach_every_target_relaxed_and_resume_bitwise() {
     use claymd::protocol::StopReason;
-    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::atomic::AtomicBool;
     let fire = [
         "stage[1].relax=\"fire\"",
         "stage[2].relax=\"fire\"",
@@ -332,23 +340,6 @@ fn fire_stages_reach_every_target_relaxed_and_resume_bitwise() {
     assert!(col(&rows[2], "e") < col(&rows[1], "e"), "compressed to the higher target");
     assert!(col(&rows[2], "w_friction") > 0.0, "friction acts in the oedometer stage");
     // interrupted inside the relaxations and resumed, the run ends bit for bit the same
-    let stop = AtomicBool::new(false);
-    let mut b = lc.start(&dir.join("b"), false, &prov).unwrap();
-    let at = (0.8 * total) as u64;
-    let s = b
-        .run(&stop, &mut |step, _| {
-            if step >= at {
-                stop.store(true, Ordering::Relaxed)
-            }
-        })
-        .unwrap();
-    assert_eq!(s.reason, StopReason::Interrupted);
-    drop(b);
-    let mut b = claymd::config::resume(&dir.join("b"), None, &[]).unwrap();
-    b.run(&never, &mut |_, _| {}).unwrap();
-    assert!(a.sim().system() == b.sim().system(), "state differs after resume");
-    for f in ["curves.csv", "thermo.csv"] {
-        assert!(std::fs::read(dir.join("a").join(f)).unwrap() == std::fs::read(dir.join("b").join(f)).unwrap(), "{f} differs after resume");
-    }
+    assert_resumes_bitwise(&lc, &dir, &a, (0.8 * total) as u64, &["curves.csv", "thermo.csv"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
