@@ -38,20 +38,23 @@ impl LocalDamping {
     pub fn apply(&self, sys: &mut System) -> f64 {
         const CHUNK: usize = 1024;
         let a = self.coefficient;
-        let n = sys.len();
-        let omega: Vec<DVec3> = (0..n).map(|k| sys.omega(k)).collect();
+        let species = &sys.species;
         let p = &mut sys.particles;
         let parts: Vec<f64> =
             p.f.par_chunks_mut(CHUNK)
                 .zip(p.torque.par_chunks_mut(CHUNK))
-                .zip(p.v.par_chunks(CHUNK).zip(omega.par_chunks(CHUNK)))
-                .map(|((f, t), (v, w))| {
+                .zip(p.v.par_chunks(CHUNK).zip(p.angmom.par_chunks(CHUNK)))
+                .zip(p.q.par_chunks(CHUNK).zip(p.kind.par_chunks(CHUNK)))
+                .map(|(((f, t), (v, l)), (q, kind))| {
                     let mut power = 0.0;
                     for k in 0..f.len() {
-                        let (df, dt) = (damp(f[k], v[k], a), damp(t[k], w[k], a));
+                        // ω = R I⁻¹ Rᵀ L (lab frame)
+                        let r = q[k].to_mat();
+                        let w = r * ((r.transpose() * l[k]) / species[kind[k] as usize].inertia);
+                        let (df, dt) = (damp(f[k], v[k], a), damp(t[k], w, a));
                         f[k] += df;
                         t[k] += dt;
-                        power += df.dot(v[k]) + dt.dot(w[k]);
+                        power += df.dot(v[k]) + dt.dot(w);
                     }
                     power
                 })
