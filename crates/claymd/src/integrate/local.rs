@@ -7,7 +7,7 @@
 //! ([model: equations of motion](../../../docs/model.md#equations-of-motion)).
 
 use crate::math::DVec3;
-use crate::system::System;
+use crate::system::{omega_from, System};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -48,9 +48,8 @@ impl LocalDamping {
                 .map(|(((f, t), (v, l)), (q, kind))| {
                     let mut power = 0.0;
                     for k in 0..f.len() {
-                        // ω = R I⁻¹ Rᵀ L (lab frame)
-                        let r = q[k].to_mat();
-                        let w = r * ((r.transpose() * l[k]) / species[kind[k] as usize].inertia);
+                        // ω in the lab frame, as System::omega
+                        let w = omega_from(q[k], l[k], species[kind[k] as usize].inertia);
                         let (df, dt) = (damp(f[k], v[k], a), damp(t[k], w, a));
                         f[k] += df;
                         t[k] += dt;
