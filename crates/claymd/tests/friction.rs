@@ -317,3 +317,77 @@ fn history_survives_neighbour_list_rebuilds() {
         assert!((x.xi - y.xi).length() <= 1e-12 * x.xi.length().max(1e-12), "spring of pair ({}, {}) changed", x.i, x.j);
     }
 }
+
+/// Two parallel platelets (normals along z) offset sideways by `offset` µm, centres 0.215 µm
+/// apart in z (true gap 16 nm at 0.2 µm offset, 21 nm at 0.5 µm), the upper one sliding along
+/// x; the friction records of particle 2, with `friction.normal` set to `normal`, over `steps` steps.
+fn offset_slide(normal: &str, offset: f64, steps: usize) -> (Simulation, Vec<claymd::interaction::friction::TraceRecord>) {
+    static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("claymd-fric-offset-{}-{call}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let x2 = 10.0 + offset;
+    let data = format!("offset platelets\n\n2 atoms\n2 ellipsoids\n1 atom types\n\n0 20 xlo xhi\n0 20 ylo yhi\n0 20 zlo zhi\n\nAtoms\n\n1 1 1 2.6 10 10 10\n2 1 1 2.6 {x2} 10 10.215\n\nEllipsoids\n\n1 2 2 0.2 1 0 0 0\n2 2 2 0.2 1 0 0 0\n\nVelocities\n\n1 0 0 0 0 0 0\n2 0.5 0 0 0 0 0\n");
+    std::fs::write(dir.join("pair.data"), data).unwrap();
+    let cfg = format!(
+        "[system]\ndata = \"pair.data\"\n[interaction]\nkind = \"clay\"\npreset = \"kaolinite-ph8\"\n[integrator]\ntimestep = 0.00001\n[neighbor]\nskin = 0.1\n[friction]\nmu = 0.5\nh_f = 0.2\nnormal = \"{normal}\"\n[output.trace]\nfile = \"t.csv\"\nid = 2\nevery = 1\n"
+    );
+    let lc = claymd::config::LoadedConfig::from_str(&cfg, "<test>", &dir, "t", &[]).unwrap();
+    let (plan, sys) = lc.prepare().unwrap();
+    let mut sim = Simulation::new(&plan, sys);
+    sim.setup().unwrap();
+    let mut rec = Vec::new();
+    for _ in 0..steps {
+        sim.step().unwrap();
+        rec.push(sim.trace_record().expect("the platelets are a frictional contact"));
+    }
+    (sim, rec)
+}
+
+#[test]
+fn the_gap_gradient_normal_keeps_friction_in_the_plane_of_facing_platelets() {
+    // at 0.2 µm offset the gap gradient is within 1° of the faces' normal and the centre line
+    // 43° off it; at 0.5 µm the centre line is 67° off (the Berne–Pechukas gradient is 3.5° off
+    // there, docs/model.md#friction-normal)
+    for (normal, offset, in_plane) in [("gap-gradient", 0.2, true), ("centre-line", 0.2, false), ("centre-line", 0.5, false)] {
+        let (sim, rec) = offset_slide(normal, offset, 200);
+        for (n, r) in rec.iter().enumerate().skip(1) {
+            let ft = r.f_t.length();
+            assert!(ft > 0.0, "{normal} step {n}: the spring is loaded");
+            // the Coulomb cap holds with either normal
+            assert!(ft <= r.mu_f_n * (1.0 + 1e-12), "{normal} step {n}: |F_t| {ft} > μ|F_n| {}", r.mu_f_n);
+            let out_of_plane = r.f_t.z.abs() / ft;
+            if in_plane {
+                assert!(out_of_plane <= 0.05, "{normal} step {n}: |F_t·n_face|/|F_t| = {out_of_plane}");
+            } else {
+                // the centre line is 67° off the faces' normal: most of F_t is along it
+                assert!(out_of_plane > 0.5, "{normal} step {n}: |F_t·n_face|/|F_t| = {out_of_plane}");
+            }
+        }
+        // Newton's third law and the balance of angular momentum (unwrapped positions)
+        let p = &sim.system().particles;
+        let scale = p.f[0].length();
+        assert!((p.f[0] + p.f[1]).length() <= 1e-12 * scale, "{normal}: Σ F");
+        let l = p.torque[0] + p.torque[1] + p.x[0].cross(p.f[0]) + p.x[1].cross(p.f[1]);
+        assert!(l.length() <= 1e-10 * scale * p.x[1].length(), "{normal}: Σ τ + x × F = {l:?}");
+    }
+}
+
+#[test]
+fn the_ledger_closes_with_either_friction_normal() {
+    for normal in ["gap-gradient", "centre-line"] {
+        let (mut sim, _) = offset_slide(normal, 0.5, 1);
+        let e = |s: &Simulation| {
+            let t = s.thermo();
+            t.pe + t.ke_trans + t.ke_rot + t.e_spring + t.w_friction + t.w_damping - t.w_box
+        };
+        let (e0, pe0) = (e(&sim), sim.thermo().pe.abs());
+        for _ in 0..3000 {
+            sim.step().unwrap();
+        }
+        let t = sim.thermo();
+        assert!(t.w_friction > 0.0, "{normal}: friction dissipated");
+        let err = (e(&sim) - e0).abs() / pe0.max(t.w_friction);
+        assert!(err <= 1e-4, "{normal}: the ledger drifts by {err:e}");
+    }
+}

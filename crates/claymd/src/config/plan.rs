@@ -268,6 +268,7 @@ fn friction_law(f: Option<&FrictionConfig>, path: &str, config: &Config, species
         update: f.tangent_update,
         affine_slip: f.affine_slip,
         contact_point: f.contact_point,
+        normal: f.normal,
         m_eff: m_eff.collect(),
     })
 }

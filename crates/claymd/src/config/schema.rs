@@ -224,6 +224,9 @@ pub struct FrictionConfig {
     /// `midpoint` (default) or `reference`
     #[serde(default)]
     pub contact_point: crate::interaction::friction::ContactPoint,
+    /// contact normal: `centre-line` (default, the reference code) or `gap-gradient`
+    #[serde(default)]
+    pub normal: crate::interaction::friction::FrictionNormal,
     /// per-type-pair overrides
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub pair: Vec<FrictionPairConfig>,

@@ -36,6 +36,21 @@ pub enum ContactPoint {
     Reference,
 }
 
+/// Which unit vector is the contact normal n of the slider: the normal force F_n = F·n, the
+/// tangential velocity v_t = v − (v·n)n, the Coulomb limit μ|F_n| and the tangent plane of the
+/// spring all use it ([model: friction normal](../../../docs/model.md#friction-normal)).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FrictionNormal {
+    /// the centre line r̂, as the reference code and the paper (default; 67° off the faces'
+    /// normal for parallel platelets offset by 0.5 µm at a true gap of 21 nm)
+    #[default]
+    CentreLine,
+    /// the unit gradient of the gap, ∂h/∂r / |∂h/∂r| (with `gap = "exact"`: the exact contact
+    /// normal ν): normal to both surfaces where they face each other
+    GapGradient,
+}
+
 /// Outcome of one slider update.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SliderStep {
@@ -197,6 +212,8 @@ pub struct Friction {
     pub affine_slip: bool,
     /// contact point convention
     pub contact_point: ContactPoint,
+    /// which vector is the contact normal
+    pub normal: FrictionNormal,
     /// reduced masses m_i m_j/(m_i + m_j) per type pair (pg)
     pub m_eff: Vec<f64>,
 }

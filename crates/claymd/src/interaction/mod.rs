@@ -43,8 +43,11 @@ pub struct PairTerms {
 pub struct Contact {
     /// surface gap h (µm)
     pub h: f64,
-    /// unit normal r̂ (from i to j)
+    /// unit centre line r̂ (from i to j)
     pub normal: DVec3,
+    /// unit gradient of the gap ∂h/∂r / |∂h/∂r| (from i to j; the exact contact normal ν
+    /// with the exact gap)
+    pub gap_normal: DVec3,
     /// x_a − x_i
     pub arm_a: DVec3,
     /// x_b − x_j
@@ -156,7 +159,10 @@ fn apply_friction(
     if !hist.active {
         *hist = Spring { xi: DVec3::ZERO, active: true };
     }
-    let n = c.normal;
+    let n = match fs.friction.normal {
+        friction::FrictionNormal::GapGradient => c.gap_normal,
+        friction::FrictionNormal::CentreLine => c.normal,
+    };
     let ((vi, wi), (vj, wj)) = (fs.kinematics[i], fs.kinematics[j]);
     // relative velocity of i with respect to j, and the torque arms
     let (mut v_rel, arm_i, arm_j) = match fs.friction.contact_point {

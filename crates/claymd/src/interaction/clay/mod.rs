@@ -247,7 +247,7 @@ impl Clay {
             t
         };
         let assoc = if h <= self.p.h_assoc { [wi * wj, wi * fj + fi * wj, fi * fj] } else { [0.0; 3] };
-        let contact = Some(super::Contact { h, normal: rhat, arm_a, arm_b, arm_c_i: gik, arm_c_j: -gjk });
+        let contact = Some(super::Contact { h, normal: rhat, gap_normal: dh_dr.normalize(), arm_a, arm_b, arm_c_i: gik, arm_c_j: -gjk });
         let terms = PairTerms {
             energy: u * ec,
             force_i,
