@@ -13,6 +13,7 @@ use std::sync::Arc;
 mod bench;
 mod curves_plot;
 mod dlvo_cmd;
+mod gaps_plot;
 mod init;
 mod plot;
 mod render;
@@ -201,7 +202,7 @@ fn drive(mut d: Driver, flag: Arc<AtomicBool>, dir: &Path, quiet: bool, watch: b
     Ok(ExitCode::SUCCESS)
 }
 
-/// The figures of a finished staged run (curves and one microfabric picture per stage, from
+/// The figures of a finished staged run (curves, the gap histograms and one microfabric picture per stage, from
 /// the frame written at its end). A figure that cannot be drawn is a warning, not a failure:
 /// the run's data are already safe.
 fn stage_figures(dir: &Path) -> Vec<PathBuf> {
@@ -217,6 +218,12 @@ fn stage_figures(dir: &Path) -> Vec<PathBuf> {
     match curves_plot::figures(dir, &[curves_plot::RunCurve { label: name, rows: rows.clone() }]) {
         Ok(f) => out.extend(f),
         Err(e) => eprintln!("warning: no curve figures: {e}"),
+    }
+    if dir.join("gaps.csv").exists() {
+        match gaps_plot::figures(dir) {
+            Ok(f) => out.extend(f),
+            Err(e) => eprintln!("warning: no gap histograms: {e}"),
+        }
     }
     let mut stages: Vec<(usize, u64)> = Vec::new();
     for r in &rows {

@@ -2,6 +2,7 @@
 //! fabric tensor Φ_ij = (1/N) Σ n_i n_j of the platelet normals.
 
 pub mod curves;
+pub mod microfabric;
 
 use crate::interaction::PairSums;
 use crate::math::{sym_eigen, DVec3, Sym3};
@@ -66,6 +67,8 @@ pub struct Thermo {
     pub inertial_number: f64,
     /// neighbour-list builds so far
     pub neigh_builds: u64,
+    /// microfabric from the exact geometry (closest points, true overlaps; [`microfabric`])
+    pub micro: microfabric::Microfabric,
 }
 
 /// Kinetic energies and the kinetic stress tensor Σ m v v. Summed in fixed chunks whose
@@ -176,6 +179,7 @@ pub fn measure(sys: &System, sums: &PairSums) -> Thermo {
         w_box: 0.0,
         inertial_number: 0.0,
         neigh_builds: 0,
+        micro: microfabric::Microfabric { nematic_s: 0.5 * (3.0 * eig[2] - 1.0), ..Default::default() },
     }
 }
 

@@ -45,6 +45,15 @@ impl Model {
         }
     }
 
+    /// Gap up to which a pair counts as associated (µm): the clay potential's `h_assoc`, 20 nm
+    /// for Gay-Berne (which has no such parameter).
+    pub fn h_assoc(&self) -> f64 {
+        match self {
+            Model::GayBerne { .. } => 0.02,
+            Model::Clay { pot, .. } => pot.params().h_assoc,
+        }
+    }
+
     /// Pair forces and torques into the system, with friction (and its contact history) when given.
     pub fn compute(&mut self, sys: &mut System, nl: &NeighborList, friction: Option<(&FrictionStep<'_>, &mut ContactHistory)>) -> PairSums {
         match self {

@@ -30,6 +30,8 @@ pub struct CurvePoint {
     pub ke_ratio: f64,
     /// |Δe| across the window
     pub creep: f64,
+    /// standard deviation of K0 over the window (0 for a relaxed `fire` state)
+    pub k0_std: f64,
 }
 
 fn sigma_v(p: &CurvePoint) -> f64 {
@@ -104,6 +106,17 @@ pub const COLUMNS: &[Column<CurvePoint>] = &[
     f!("ef_share", "", |p| share(p, 1)),
     f!("ee_share", "", |p| share(p, 2)),
     f!("overlap_max_nm", "nm", |p| p.thermo.max_overlap * 1e3),
+    f!("nematic_s", "", |p| p.thermo.micro.nematic_s),
+    f!("p2_local", "", |p| p.thermo.micro.p2_local),
+    u!("ff_cp", |p| p.thermo.micro.cp[0]),
+    u!("ef_cp", |p| p.thermo.micro.cp[1]),
+    u!("ee_cp", |p| p.thermo.micro.cp[2]),
+    f!("stack_mean", "", |p| p.thermo.micro.stack_mean),
+    u!("stack_max", |p| p.thermo.micro.stack_max),
+    f!("overlap_p50_nm", "nm", |p| p.thermo.micro.overlap_p50 * 1e3),
+    f!("overlap_p99_nm", "nm", |p| p.thermo.micro.overlap_p99 * 1e3),
+    f!("overlap_true_max_nm", "nm", |p| p.thermo.micro.overlap_max * 1e3),
+    f!("k0_std", "", |p| p.k0_std),
 ];
 
 /// Appending writer of `curves.csv`: `CurvesWriter::open(path, COLUMNS)`.
@@ -182,6 +195,7 @@ mod tests {
             torque_ratio: 1e-4,
             ke_ratio: 0.0,
             creep: 0.0,
+            k0_std: 0.0,
         };
         w.write(&p).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();

@@ -1,10 +1,11 @@
-//! File formats: LAMMPS data and dump files, the CSV outputs (thermo, curves, trace), the
+//! File formats: LAMMPS data and dump files, the CSV outputs (thermo, curves, gaps, trace), the
 //! checkpoint framing, provenance records and atomic writes.
 
 pub mod checkpoint;
 pub mod csv;
 pub mod curves;
 pub mod dump;
+pub mod gaps;
 pub mod lammps_data;
 pub mod provenance;
 pub mod thermo;

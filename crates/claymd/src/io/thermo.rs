@@ -62,6 +62,16 @@ pub const COLUMNS: &[Column<Thermo>] = &[
     f!("inertial_number", "", |t| t.inertial_number),
     u!("pairs", |t| t.pairs),
     u!("neigh_builds", |t| t.neigh_builds),
+    f!("nematic_s", "", |t| t.micro.nematic_s),
+    f!("p2_local", "", |t| t.micro.p2_local),
+    u!("ff_cp", |t| t.micro.cp[0]),
+    u!("ef_cp", |t| t.micro.cp[1]),
+    u!("ee_cp", |t| t.micro.cp[2]),
+    f!("stack_mean", "", |t| t.micro.stack_mean),
+    u!("stack_max", |t| t.micro.stack_max),
+    f!("overlap_p50_nm", "nm", |t| t.micro.overlap_p50 * 1e3),
+    f!("overlap_p99_nm", "nm", |t| t.micro.overlap_p99 * 1e3),
+    f!("overlap_true_max_nm", "nm", |t| t.micro.overlap_max * 1e3),
 ];
 
 /// Appending writer of `thermo.csv`: `ThermoWriter::open(path, COLUMNS)`.

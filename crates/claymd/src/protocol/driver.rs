@@ -18,6 +18,7 @@ use crate::error::{Error, Result};
 use crate::integrate::fire::FireState;
 use crate::io::curves::{CurvePoint, CurvesWriter};
 use crate::io::dump::DumpWriter;
+use crate::io::gaps::{GapRow, GapsWriter};
 use crate::io::provenance::Provenance;
 use crate::io::thermo::ThermoWriter;
 use crate::io::trace::{TracePoint, TraceWriter};
@@ -41,6 +42,8 @@ pub mod files {
     pub const CHECKPOINT: &str = "checkpoint.bin";
     /// one row per stage target
     pub const CURVES: &str = "curves.csv";
+    /// gap histogram per stage target
+    pub const GAPS: &str = "gaps.csv";
 }
 
 /// Why a run stopped.
@@ -94,6 +97,7 @@ struct Trace {
 struct Schedule {
     state: StageState,
     curves: CurvesWriter,
+    gaps: GapsWriter,
 }
 
 /// A run attached to its output folder.
@@ -112,7 +116,7 @@ pub struct Driver {
 
 fn prepare_out_dir(dir: &Path, force: bool) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let ours = [files::RUN_TOML, files::THERMO, files::DUMP, files::CHECKPOINT, files::PROVENANCE, files::CURVES];
+    let ours = [files::RUN_TOML, files::THERMO, files::DUMP, files::CHECKPOINT, files::PROVENANCE, files::CURVES, files::GAPS];
     for f in ours {
         let p = dir.join(f);
         if p.exists() {
@@ -137,7 +141,7 @@ impl Driver {
         let x0 = plan.output.trace.as_ref().map_or(DVec3::ZERO, |t| sim.system().unwrapped(t.particle));
         let steps = plan.steps;
         let mut d = Driver::assemble(plan, sim, out_dir, StageState::default(), x0, steps)?;
-        d.thermo.write(&d.sim.thermo())?;
+        d.thermo.write(&d.sim.thermo_with_microfabric())?;
         d.dump.write_frame(d.sim.system())?;
         d.write_trace()?;
         d.apply_target()?;
@@ -155,6 +159,7 @@ impl Driver {
         }
         if plan.staged() {
             cut.push((files::CURVES.to_string(), saved.outputs.curves));
+            cut.push((files::GAPS.to_string(), saved.outputs.gaps));
         }
         for (f, len) in cut {
             let p = out_dir.join(f);
@@ -189,7 +194,11 @@ impl Driver {
             None => None,
         };
         let schedule = if plan.staged() {
-            Some(Schedule { state: stage, curves: CurvesWriter::open(&out_dir.join(files::CURVES), crate::io::curves::COLUMNS)? })
+            Some(Schedule {
+                state: stage,
+                curves: CurvesWriter::open(&out_dir.join(files::CURVES), crate::io::curves::COLUMNS)?,
+                gaps: GapsWriter::open(&out_dir.join(files::GAPS), crate::io::gaps::COLUMNS)?,
+            })
         } else {
             None
         };
@@ -269,7 +278,8 @@ impl Driver {
         let outcome = match fire {
             None => {
                 let sim = &self.sim;
-                let (diag, ke) = sim.stress_diag_and_kinetic();
+                let (pressure, ke) = sim.stress_and_kinetic();
+                let diag = DVec3::new(pressure.xx, pressure.yy, pressure.zz);
                 let sample = WindowSample {
                     stress: sim.servo().map_or(0.0, |s| s.measured(diag)),
                     unbalanced: sim.unbalanced(),
@@ -277,6 +287,9 @@ impl Driver {
                     force_sum: sim.last().force_sum,
                     kinetic: ke,
                     void_ratio: sim.system().domain.volume() / sim.system().solids_volume() - 1.0,
+                    pressure,
+                    fabric: crate::analysis::fabric(sim.system()),
+                    k0: if pressure.zz != 0.0 { 0.5 * (pressure.xx + pressure.yy) / pressure.zz } else { 0.0 },
                 };
                 sch.state.record(tg, sample)
             }
@@ -316,8 +329,18 @@ impl Driver {
         // the state has moved on: the closed target is the one before
         let tg = &self.plan.targets[sch.state.target - 1];
         let sim = &self.sim;
+        let mut thermo = sim.thermo_with_microfabric();
+        // dynamics targets report the window means of the stress and the fabric
+        if let Some(w) = means.state {
+            thermo.pressure = w.pressure;
+            thermo.fabric = w.fabric;
+            thermo.fabric_eig = crate::math::sym_eigen(&w.fabric).0;
+        }
+        for row in GapRow::rows(tg.stage, tg.target, &thermo.micro) {
+            sch.gaps.write(&row)?;
+        }
         sch.curves.write(&CurvePoint {
-            thermo: sim.thermo(),
+            thermo,
             stage: tg.stage,
             target: tg.target,
             steps,
@@ -327,6 +350,7 @@ impl Driver {
             torque_ratio: means.torque_ratio,
             ke_ratio: means.ke_ratio,
             creep: means.creep,
+            k0_std: means.state.map_or(0.0, |w| w.k0_std),
         })?;
         let next = self.plan.targets.get(sch.state.target);
         self.stage_ended = next.is_none_or(|n| n.stage != tg.stage);
@@ -369,6 +393,10 @@ impl Driver {
                     Some(s) => len(s.curves.path())?,
                     None => 0,
                 },
+                gaps: match &self.schedule {
+                    Some(s) => len(s.gaps.path())?,
+                    None => 0,
+                },
             },
             trace_x0: self.trace.as_ref().map_or(DVec3::ZERO, |t| t.x0),
         };
@@ -394,7 +422,7 @@ impl Driver {
                         RelaxMethod::Fire => {
                             let (force_ratio, torque_ratio) = self.sim.residual_ratios();
                             let stress = self.sim.servo().map_or(0.0, |s| s.measured(self.sim.stress_diag()));
-                            Equilibrium { stress, force_ratio, torque_ratio, ke_ratio: 0.0, creep: 0.0 }
+                            Equilibrium { stress, force_ratio, torque_ratio, ke_ratio: 0.0, creep: 0.0, state: None }
                         }
                     };
                     let message = Some(self.budget_message(means));
@@ -432,7 +460,7 @@ impl Driver {
                 }
             }
             if s % out.thermo_every == 0 || s == self.total_steps {
-                self.thermo.write(&self.sim.thermo())?;
+                self.thermo.write(&self.sim.thermo_with_microfabric())?;
             }
             // a frame at the end of each stage (for its picture) and every `dump_every` steps
             if out.dump_every > 0 && (s % out.dump_every == 0 || std::mem::take(&mut self.stage_ended)) {
@@ -473,8 +501,14 @@ fn fire_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: FireIt
     let ok = |x: f64, bound: f64| bound == 0.0 || x <= bound;
     let relaxed = ok(it.force_ratio, tg.force_ratio) && ok(it.torque_ratio, tg.torque_ratio);
     let measured = |sim: &Simulation| sim.servo().map_or(0.0, |s| s.measured(sim.stress_diag()));
-    let mut means =
-        Equilibrium { stress: measured(sim), force_ratio: it.force_ratio, torque_ratio: it.torque_ratio, ke_ratio: 0.0, creep: 0.0 };
+    let mut means = Equilibrium {
+        stress: measured(sim),
+        force_ratio: it.force_ratio,
+        torque_ratio: it.torque_ratio,
+        ke_ratio: 0.0,
+        creep: 0.0,
+        state: None,
+    };
     let within = |s: f64| (s - tg.target).abs() <= tg.tolerance * tg.target;
     let iterations = st.quasi_static.fire.as_ref().map_or(0, |f| f.iteration);
     // far from the target (ten tolerances) a relaxation may be cut short; near it, only a

@@ -5,8 +5,13 @@
 
 use super::plan::{OnBudget, Target};
 use crate::integrate::fire::FireState;
+use crate::math::Sym3;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
+
+/// Blocks a window is kept in: it slides by ⌈window/64⌉ steps at a time, so that memory and
+/// the per-step cost of its means do not grow with its length.
+pub const WINDOW_BLOCKS: u64 = 64;
 
 /// One step's sample of the quantities the criteria average over the window.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -23,6 +28,77 @@ pub struct WindowSample {
     pub kinetic: f64,
     /// void ratio e
     pub void_ratio: f64,
+    /// stress tensor, kinetic + configurational (kPa)
+    pub pressure: Sym3,
+    /// fabric tensor Φ
+    pub fabric: Sym3,
+    /// K0 = σ'_h/σ'_v of the step (0 when σ'_v = 0)
+    pub k0: f64,
+}
+
+impl WindowSample {
+    fn add(&mut self, o: &WindowSample) {
+        self.stress += o.stress;
+        self.unbalanced += o.unbalanced;
+        self.torque += o.torque;
+        self.force_sum += o.force_sum;
+        self.kinetic += o.kinetic;
+        self.void_ratio += o.void_ratio;
+        self.pressure = self.pressure.add(&o.pressure);
+        self.fabric = self.fabric.add(&o.fabric);
+        self.k0 += o.k0;
+    }
+}
+
+/// Consecutive samples of a window, summed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct WindowBlock {
+    /// samples in the block
+    pub n: u64,
+    /// their sums
+    pub sum: WindowSample,
+    /// Σ K0²
+    pub k0_sq: f64,
+    /// void ratio of the first and the last sample
+    pub e_first: f64,
+    /// void ratio of the last sample
+    pub e_last: f64,
+}
+
+/// The samples of the last `window` steps (up to ⌈window/64⌉ − 1 more), in blocks.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Window {
+    /// blocks, oldest first
+    pub blocks: VecDeque<WindowBlock>,
+    /// samples in all blocks
+    pub count: u64,
+}
+
+impl Window {
+    /// Add a sample to a window of length `len`, dropping the oldest blocks that are no longer
+    /// needed to cover `len` samples.
+    pub fn push(&mut self, s: &WindowSample, len: u64) {
+        let block = len.div_ceil(WINDOW_BLOCKS).max(1);
+        match self.blocks.back_mut() {
+            Some(b) if b.n < block => {
+                b.n += 1;
+                b.sum.add(s);
+                b.k0_sq += s.k0 * s.k0;
+                b.e_last = s.void_ratio;
+            }
+            _ => self.blocks.push_back(WindowBlock { n: 1, sum: *s, k0_sq: s.k0 * s.k0, e_first: s.void_ratio, e_last: s.void_ratio }),
+        }
+        self.count += 1;
+        while self.blocks.front().is_some_and(|f| self.count - f.n >= len) {
+            let f = self.blocks.pop_front().expect("non-empty");
+            self.count -= f.n;
+        }
+    }
+
+    /// At least `len` samples.
+    pub fn full(&self, len: u64) -> bool {
+        self.count >= len
+    }
 }
 
 /// Progress through the schedule (part of the checkpoint).
@@ -33,7 +109,7 @@ pub struct StageState {
     /// steps spent on it
     pub steps: u64,
     /// the samples of the last `window` steps
-    pub window: VecDeque<WindowSample>,
+    pub window: Window,
     /// the increments and relaxation of a quasi-static (`fire`) target
     pub quasi_static: QuasiStatic,
 }
@@ -51,6 +127,20 @@ pub struct Equilibrium {
     pub ke_ratio: f64,
     /// |e_last − e_first| across the window
     pub creep: f64,
+    /// window means of the stress tensor and the fabric, and the standard deviation of K0
+    /// over the window (`None` for a relaxed `fire` state, which is at rest)
+    pub state: Option<WindowState>,
+}
+
+/// Window means of the state (dynamics targets).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WindowState {
+    /// mean stress tensor (kPa)
+    pub pressure: Sym3,
+    /// mean fabric tensor
+    pub fabric: Sym3,
+    /// standard deviation of the per-step K0 over the window
+    pub k0_std: f64,
 }
 
 impl Equilibrium {
@@ -100,26 +190,32 @@ pub enum Outcome {
 impl StageState {
     /// Window means of the criteria for target `tg`.
     pub fn means(&self, tg: &Target) -> Equilibrium {
-        let n = self.window.len().max(1) as f64;
+        let w = &self.window;
         let mut m = WindowSample::default();
-        for w in &self.window {
-            m.stress += w.stress;
-            m.unbalanced += w.unbalanced;
-            m.torque += w.torque;
-            m.force_sum += w.force_sum;
-            m.kinetic += w.kinetic;
+        let mut k0_sq = 0.0;
+        for b in &w.blocks {
+            m.add(&b.sum);
+            k0_sq += b.k0_sq;
         }
+        let n = w.count.max(1) as f64;
         use crate::analysis::ratio;
-        let creep = match (self.window.front(), self.window.back()) {
-            (Some(a), Some(b)) => (b.void_ratio - a.void_ratio).abs(),
+        let creep = match (w.blocks.front(), w.blocks.back()) {
+            (Some(a), Some(b)) => (b.e_last - a.e_first).abs(),
             _ => 0.0,
         };
+        let scale = |t: &Sym3| Sym3 { xx: t.xx / n, yy: t.yy / n, zz: t.zz / n, xy: t.xy / n, xz: t.xz / n, yz: t.yz / n };
+        let k0 = m.k0 / n;
         Equilibrium {
             stress: m.stress / n,
             force_ratio: ratio(m.unbalanced, m.force_sum),
             torque_ratio: ratio(m.torque, m.force_sum),
             ke_ratio: ratio((m.kinetic / n - tg.ke_bath).max(0.0), tg.ke_scale),
             creep,
+            state: Some(WindowState {
+                pressure: scale(&m.pressure),
+                fabric: scale(&m.fabric),
+                k0_std: (k0_sq / n - k0 * k0).max(0.0).sqrt(),
+            }),
         }
     }
 
@@ -128,11 +224,8 @@ impl StageState {
     /// `on_budget = "continue"`. A closed target moves the state on to the next one.
     pub fn record(&mut self, tg: &Target, s: WindowSample) -> Outcome {
         self.steps += 1;
-        self.window.push_back(s);
-        if self.window.len() as u64 > tg.window {
-            self.window.pop_front();
-        }
-        let full = self.window.len() as u64 == tg.window;
+        self.window.push(&s, tg.window);
+        let full = self.window.full(tg.window);
         let means = self.means(tg);
         let converged = full && tg.met(&means, s.stress);
         if converged {
@@ -159,7 +252,7 @@ impl StageState {
         *self = StageState {
             target: self.target + 1,
             steps: 0,
-            window: VecDeque::new(),
+            window: Window::default(),
             quasi_static: QuasiStatic { stiffness, ..QuasiStatic::default() },
         };
         Outcome::Closed { converged, means, steps }
@@ -258,7 +351,7 @@ mod tests {
             }
             o => panic!("not closed: {o:?}"),
         }
-        assert_eq!((st.target, st.steps, st.window.len()), (1, 0, 0), "moved on to the next target");
+        assert_eq!((st.target, st.steps, st.window.count), (1, 0, 0), "moved on to the next target");
     }
 
     #[test]
@@ -280,6 +373,36 @@ mod tests {
         assert_eq!(run(&[ok, turning]), Outcome::Running, "torque ratio 2e-3");
         let hot = WindowSample { kinetic: 0.8, ..ok };
         assert_eq!(run(&[ok, hot]), Outcome::Running, "excess kinetic energy 0.15 / 1e3");
+    }
+
+    #[test]
+    fn a_long_window_slides_in_blocks_and_gives_exact_means() {
+        // window 640: blocks of 10; after 1000 samples it holds the last 640 to 649
+        let tg = target(640, 10_000);
+        let mut st = StageState::default();
+        for k in 0..1000u64 {
+            // unbalanced: the target stays open
+            let mut s = sample(10.0, 1.0);
+            s.k0 = if k % 2 == 0 { 0.4 } else { 0.6 };
+            s.void_ratio = k as f64;
+            s.pressure.zz = k as f64;
+            st.record(&tg, s);
+        }
+        let w = &st.window;
+        assert!(w.count >= 640 && w.count < 650 && w.blocks.len() <= 65, "{} samples in {} blocks", w.count, w.blocks.len());
+        let first = 1000 - w.count;
+        let m = st.means(&tg);
+        let ws = m.state.unwrap();
+        assert_eq!(m.creep, (999 - first) as f64, "e of the last sample minus e of the first");
+        assert!((ws.pressure.zz - (first + 999) as f64 / 2.0).abs() < 1e-9, "mean of an arithmetic series");
+        assert!((ws.k0_std - 0.1).abs() < 1e-9, "K0 alternating 0.4 / 0.6: σ = 0.1, got {}", ws.k0_std);
+        // memory does not grow with the window: a window of 1e7 steps keeps ≤ 65 blocks
+        let tg = target(10_000_000, 20_000_000);
+        let mut st = StageState::default();
+        for _ in 0..200_000 {
+            st.record(&tg, sample(10.0, 1.0));
+        }
+        assert!(st.window.blocks.len() <= 2);
     }
 
     #[test]

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Format version of [`RunState`]; bumped whenever it changes.
-pub const VERSION: u32 = 7;
+pub const VERSION: u32 = 8;
 
 /// Byte lengths of the appended outputs at the checkpoint's step; a resumed run cuts them back
 /// to these so that no row appears twice.
@@ -25,6 +25,8 @@ pub struct OutputLengths {
     pub trace: u64,
     /// curves.csv (0 without stages)
     pub curves: u64,
+    /// gaps.csv (0 without stages)
+    pub gaps: u64,
 }
 
 /// Everything a resumed run needs.

@@ -395,7 +395,18 @@ impl Simulation {
         (DVec3::new((kin[0] + w[0]) / vol, (kin[4] + w[4]) / vol, (kin[8] + w[8]) / vol), kt + kr)
     }
 
-    /// Observables of the current step, with the energy ledger.
+    /// The stress tensor (kinetic + configurational, kPa; its symmetric part) and the kinetic
+    /// energy (translational + rotational, 1e-15 J) of the last force evaluation.
+    pub fn stress_and_kinetic(&self) -> (crate::math::Sym3, f64) {
+        let vol = self.system.domain.volume();
+        let (kt, kr, kin) = analysis::kinetic(&self.system);
+        let w = self.last.virial;
+        let p = |a: usize, b: usize| 0.5 * ((kin[3 * a + b] + w[3 * a + b]) + (kin[3 * b + a] + w[3 * b + a])) / vol;
+        (crate::math::Sym3 { xx: p(0, 0), yy: p(1, 1), zz: p(2, 2), xy: p(0, 1), xz: p(0, 2), yz: p(1, 2) }, kt + kr)
+    }
+
+    /// Observables of the current step, with the energy ledger (of the microfabric only the
+    /// nematic order; see [`Simulation::thermo_with_microfabric`]).
     pub fn thermo(&self) -> Thermo {
         let mut t = analysis::measure(&self.system, &self.last);
         t.w_friction = self.ledger.w_friction;
@@ -403,6 +414,14 @@ impl Simulation {
         t.w_box = self.ledger.w_box;
         t.inertial_number = self.inertial_number;
         t.neigh_builds = self.nl.builds;
+        t
+    }
+
+    /// [`Simulation::thermo`] with the [microfabric](analysis::microfabric) measures, which
+    /// take a pass over the pairs with the exact gap (what the written rows carry).
+    pub fn thermo_with_microfabric(&self) -> Thermo {
+        let mut t = self.thermo();
+        t.micro = analysis::microfabric::measure(&self.system, &self.nl, self.model.h_assoc());
         t
     }
 
