@@ -389,10 +389,8 @@ impl Simulation {
     /// The stress diagonal and the kinetic energy, translational + rotational (peculiar
     /// velocities; 1e-15 J), from one pass over the particles.
     pub fn stress_diag_and_kinetic(&self) -> (DVec3, f64) {
-        let vol = self.system.domain.volume();
-        let (kt, kr, kin) = analysis::kinetic(&self.system);
-        let w = self.last.virial;
-        (DVec3::new((kin[0] + w[0]) / vol, (kin[4] + w[4]) / vol, (kin[8] + w[8]) / vol), kt + kr)
+        let (p, ke) = self.stress_and_kinetic();
+        (DVec3::new(p.xx, p.yy, p.zz), ke)
     }
 
     /// The stress tensor (kinetic + configurational, kPa; its symmetric part) and the kinetic
