@@ -1,6 +1,12 @@
-//! `claymd render`: the microfabric picture (the paper's Fig. 7): a slab of the sample in the
-//! x–z plane, each platelet drawn as its projected outline, coloured by the angle of its minor
-//! axis projected on the x–z plane, θ = atan2(n_x, n_z) folded to [0°, 180°).
+//! `claymd render`: the microfabric picture (the paper's Fig. 7) in the x–z plane, each
+//! platelet coloured by the angle of its minor axis projected on the x–z plane,
+//! θ = atan2(n_x, n_z) folded to [0°, 180°).
+//!
+//! Two views. The default is a **thin section**, as a petrographic thin section or an SEM
+//! image of a cut surface shows clay: the plane y = y₀ cuts each platelet it meets in an
+//! ellipse, and only those ellipses are drawn, so that a 2 µm disc seen edge-on is a 0.2 µm
+//! sliver and a stack is a row of slivers. With `--slab-um W` every platelet whose centre lies
+//! within W/2 of y₀ is drawn as its whole projected outline (the paper's picture).
 
 use claymd::io::dump::read_frame;
 use claymd::math::{DMat3, DVec3, Quat};
@@ -16,10 +22,12 @@ pub struct RenderArgs {
     /// time step of the frame (default: the last)
     #[arg(long)]
     step: Option<u64>,
-    /// slab thickness along y, centred in the box (µm; default: one platelet diameter)
+    /// draw a slab of this thickness along y (µm), each platelet as its projected outline,
+    /// instead of the thin section at y = y₀
     #[arg(long = "slab-um")]
     slab: Option<f64>,
-    /// centre of the slab along y (µm; default: the particle nearest the middle of the box)
+    /// the plane of the section, or the centre of the slab, along y (µm; default: the middle of
+    /// the box for a section, the particle nearest it for a slab)
     #[arg(long = "y-um")]
     y_centre: Option<f64>,
     /// output PNG (default: DIR/fabric_step<S>.png)
@@ -69,6 +77,83 @@ pub fn projected_outline(centre: DVec3, q: Quat, radii: DVec3, points: usize) ->
         .collect()
 }
 
+/// The section of an ellipsoid by the plane y = `y0`, as a closed outline in (x, z), or `None`
+/// when the plane misses it.
+///
+/// With Q = R S² Rᵀ (S the semi-axes) the ellipsoid is {p : (p − c)ᵀ Q⁻¹ (p − c) ≤ 1}. Its
+/// extent along y is √Q_yy, so the plane cuts it iff d² < Q_yy with d = y0 − c_y. Writing
+/// A = Q⁻¹, u = (p_x − c_x, p_z − c_z), the Schur complement of the (x, z) block gives the cut
+/// ellipse (u − u₀)ᵀ A_uu (u − u₀) = 1 − d²/Q_yy, centred at u₀ = −d A_uu⁻¹ (A_xy, A_zy).
+pub fn section_outline(centre: DVec3, q: Quat, radii: DVec3, y0: f64, points: usize) -> Option<Vec<(f64, f64)>> {
+    let r: DMat3 = q.to_mat();
+    let d = y0 - centre.y;
+    let q_yy: f64 = (0..3).map(|k| (radii[k] * r.col(k).y).powi(2)).sum();
+    let k = 1.0 - d * d / q_yy;
+    if k.is_nan() || k <= 0.0 {
+        return None;
+    }
+    // A = R S⁻² Rᵀ
+    let inv = DVec3::new(radii.x.powi(-2), radii.y.powi(-2), radii.z.powi(-2));
+    let am = |i: usize, j: usize| (0..3).map(|m| inv[m] * r.col(m)[i] * r.col(m)[j]).sum::<f64>();
+    let (a, b, c) = (am(0, 0), am(0, 2), am(2, 2));
+    let (bx, bz) = (am(0, 1), am(2, 1));
+    let det = a * c - b * b;
+    // u₀ = −d A_uu⁻¹ (A_xy, A_zy)
+    let (u0x, u0z) = (-d * (c * bx - b * bz) / det, -d * (a * bz - b * bx) / det);
+    // principal axes of A_uu / k: semi-axes 1/√λ
+    let (a, b, c) = (a / k, b / k, c / k);
+    let tr = 0.5 * (a + c);
+    let disc = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    let (l1, l2) = (tr + disc, tr - disc);
+    if l2.is_nan() || l2 <= 0.0 {
+        return None;
+    }
+    let phi = 0.5 * (2.0 * b).atan2(a - c);
+    let (cp, sp) = (phi.cos(), phi.sin());
+    Some(
+        (0..=points)
+            .map(|m| {
+                let t = std::f64::consts::TAU * m as f64 / points as f64;
+                let (u, v) = (t.cos() / l1.sqrt(), t.sin() / l2.sqrt());
+                (centre.x + u0x + cp * u - sp * v, centre.z + u0z + sp * u + cp * v)
+            })
+            .collect(),
+    )
+}
+
+/// Sutherland–Hodgman clipping of a closed outline to the rectangle [lo, hi] (so that the
+/// periodic images drawn across the box edges stop at them).
+pub fn clip_to_box(pts: &[(f64, f64)], lo: (f64, f64), hi: (f64, f64)) -> Vec<(f64, f64)> {
+    type Inside = fn(&(f64, f64), f64) -> bool;
+    let edges: [(usize, f64, Inside); 4] =
+        [(0, lo.0, |p, v| p.0 >= v), (0, hi.0, |p, v| p.0 <= v), (1, lo.1, |p, v| p.1 >= v), (1, hi.1, |p, v| p.1 <= v)];
+    let mut out: Vec<(f64, f64)> = pts.to_vec();
+    for (axis, v, inside) in edges {
+        let inp = std::mem::take(&mut out);
+        if inp.is_empty() {
+            break;
+        }
+        let cut = |p: &(f64, f64), q: &(f64, f64)| {
+            let (pa, qa) = if axis == 0 { (p.0, q.0) } else { (p.1, q.1) };
+            let t = (v - pa) / (qa - pa);
+            (p.0 + t * (q.0 - p.0), p.1 + t * (q.1 - p.1))
+        };
+        for i in 0..inp.len() {
+            let (p, q) = (&inp[(i + inp.len() - 1) % inp.len()], &inp[i]);
+            match (inside(p, v), inside(q, v)) {
+                (true, true) => out.push(*q),
+                (true, false) => out.push(cut(p, q)),
+                (false, true) => {
+                    out.push(cut(p, q));
+                    out.push(*q);
+                }
+                (false, false) => {}
+            }
+        }
+    }
+    out
+}
+
 /// Draw the frame at `step` (default: the last) of the run in `dir` into `output` (default:
 /// `DIR/fabric_step<S>.png`); returns the file written.
 pub fn picture(dir: &std::path::Path, step: Option<u64>, output: Option<PathBuf>) -> Result<PathBuf, claymd::Error> {
@@ -88,11 +173,13 @@ fn draw(a: &RenderArgs) -> Result<PathBuf, claymd::Error> {
     let (qw, qi, qj, qk) = (col("quatw")?, col("quati")?, col("quatj")?, col("quatk")?);
     let (sx, sy, sz) = (col("shapex")?, col("shapey")?, col("shapez")?);
     let len = f.hi - f.lo;
-    let slab = a.slab.unwrap_or_else(|| f.rows.iter().map(|r| r[sx].max(r[sy]).max(r[sz])).fold(0.0, f64::max));
     let mid = f.lo.y + 0.5 * len.y;
-    let ymid = a
-        .y_centre
-        .unwrap_or_else(|| f.rows.iter().map(|r| r[cy]).min_by(|p, q| (p - mid).abs().total_cmp(&(q - mid).abs())).unwrap_or(mid));
+    let slab = a.slab;
+    let ymid = match (a.y_centre, slab) {
+        (Some(y), _) => y,
+        (None, None) => mid,
+        (None, Some(_)) => f.rows.iter().map(|r| r[cy]).min_by(|p, q| (p - mid).abs().total_cmp(&(q - mid).abs())).unwrap_or(mid),
+    };
     let out =
         a.output.clone().unwrap_or_else(|| dump.parent().unwrap_or(std::path::Path::new(".")).join(format!("fabric_step{}.png", f.step)));
     crate::plot::init_font();
@@ -106,7 +193,13 @@ fn draw(a: &RenderArgs) -> Result<PathBuf, claymd::Error> {
         root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
         let (top, bar) = root.split_vertically(plot_h + 80);
         let mut chart = ChartBuilder::on(&top)
-            .caption(format!("Microfabric, step {} (x–z slab, |y − {:.2} µm| ≤ {:.2} µm)", f.step, ymid, 0.5 * slab), ("sans-serif", 20))
+            .caption(
+                match slab {
+                    Some(w) => format!("Microfabric, step {} (x–z slab, |y − {:.2} µm| ≤ {:.2} µm)", f.step, ymid, 0.5 * w),
+                    None => format!("Microfabric, step {} (thin section at y = {:.2} µm)", f.step, ymid),
+                },
+                ("sans-serif", 20),
+            )
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(50)
@@ -123,7 +216,7 @@ fn draw(a: &RenderArgs) -> Result<PathBuf, claymd::Error> {
         for r in &f.rows {
             let mut y = r[cy] - ymid;
             y -= len.y * (y / len.y).round();
-            if y.abs() > 0.5 * slab {
+            if slab.is_some_and(|w| y.abs() > 0.5 * w) {
                 continue;
             }
             let q = Quat::new(r[qw], r[qi], r[qj], r[qk]).normalize();
@@ -138,10 +231,29 @@ fn draw(a: &RenderArgs) -> Result<PathBuf, claymd::Error> {
             };
             let n = q.to_mat().col(minor);
             let colour = hue(fabric_angle(n));
-            let pts = projected_outline(DVec3::new(r[cx], r[cy], r[cz]), q, radii, 48);
-            chart.draw_series(std::iter::once(Polygon::new(pts.clone(), colour.mix(0.75).filled()))).map_err(|x| e(x.to_string()))?;
-            chart.draw_series(std::iter::once(PathElement::new(pts, BLACK.mix(0.6).stroke_width(1)))).map_err(|x| e(x.to_string()))?;
-            drawn += 1;
+            // the image nearest the plane along y; in x and z every image that reaches the box
+            let centre = DVec3::new(r[cx], ymid + y, r[cz]);
+            let outline = match slab {
+                Some(_) => Some(projected_outline(centre, q, radii, 48)),
+                None => section_outline(centre, q, radii, ymid, 48),
+            };
+            let Some(outline) = outline else { continue };
+            let mut any = false;
+            for (ix, iz) in (-1..=1).flat_map(|i| (-1..=1).map(move |k| (i as f64, k as f64))) {
+                let shifted: Vec<(f64, f64)> = outline.iter().map(|p| (p.0 + ix * len.x, p.1 + iz * len.z)).collect();
+                let pts = clip_to_box(&shifted, (f.lo.x, f.lo.z), (f.hi.x, f.hi.z));
+                if pts.len() < 3 {
+                    continue;
+                }
+                let mut closed = pts.clone();
+                closed.push(pts[0]);
+                chart.draw_series(std::iter::once(Polygon::new(pts, colour.mix(0.75).filled()))).map_err(|x| e(x.to_string()))?;
+                chart
+                    .draw_series(std::iter::once(PathElement::new(closed, BLACK.mix(0.6).stroke_width(1))))
+                    .map_err(|x| e(x.to_string()))?;
+                any = true;
+            }
+            drawn += usize::from(any);
         }
         // colour bar
         let (x0, x1) = (100i32, width as i32 - 100);
@@ -162,7 +274,8 @@ fn draw(a: &RenderArgs) -> Result<PathBuf, claymd::Error> {
         root.present().map_err(|x| e(x.to_string()))?;
     }
     std::fs::rename(&tmp, &out).map_err(|x| claymd::Error::io(&out, x))?;
-    eprintln!("drew {drawn} platelets of {} → {}", f.rows.len(), out.display());
+    let how = if slab.is_some() { "drew" } else { "the section cuts" };
+    eprintln!("{how} {drawn} platelets of {} → {}", f.rows.len(), out.display());
     Ok(out)
 }
 
@@ -184,5 +297,57 @@ mod tests {
         assert!((fabric_angle(DVec3::Z) - 0.0).abs() < 1e-12 && (fabric_angle(-DVec3::Z) - 0.0).abs() < 1e-9);
         assert!((fabric_angle(DVec3::new(1.0, 0.0, 1.0)) - 45.0).abs() < 1e-9);
         assert!((fabric_angle(DVec3::new(-1.0, 0.0, 1.0)) - 135.0).abs() < 1e-9);
+    }
+
+    /// (p − c)ᵀ Q⁻¹ (p − c) of a point: 1 on the surface of the ellipsoid.
+    fn surface_value(p: DVec3, centre: DVec3, q: Quat, radii: DVec3) -> f64 {
+        let body = q.to_mat().transpose() * (p - centre);
+        (body / radii).length_squared()
+    }
+
+    #[test]
+    fn sections_lie_on_the_ellipsoid_and_exist_only_within_its_extent() {
+        let radii = DVec3::new(1.0, 1.0, 0.1);
+        // flat platelet cut through its centre: 2a wide and 2c tall; 0.6 off centre: × 0.8
+        for (y0, scale) in [(0.0, 1.0), (0.6, 0.8)] {
+            let pts = section_outline(DVec3::ZERO, Quat::IDENTITY, radii, y0, 360).unwrap();
+            let (xmax, zmax) = pts.iter().fold((0.0f64, 0.0f64), |m, p| (m.0.max(p.0.abs()), m.1.max(p.1.abs())));
+            assert!((xmax - scale).abs() < 1e-9 && (zmax - 0.1 * scale).abs() < 1e-4, "{y0}: {xmax} {zmax}");
+        }
+        assert!(section_outline(DVec3::ZERO, Quat::IDENTITY, radii, 1.0001, 36).is_none());
+        // normal along y: the mid-plane is the whole disc, and 0.1 µm off it nothing is cut
+        let q = Quat::from_axis_angle(DVec3::X, std::f64::consts::FRAC_PI_2);
+        let pts = section_outline(DVec3::ZERO, q, radii, 0.0, 360).unwrap();
+        assert!(pts.iter().all(|p| ((p.0 * p.0 + p.1 * p.1).sqrt() - 1.0).abs() < 1e-9));
+        assert!(section_outline(DVec3::ZERO, q, radii, 0.1001, 36).is_none());
+        // tilted platelets off the origin: every outline point is on the surface, in the plane;
+        // a plane just inside the y-extent cuts, just outside does not
+        let centre = DVec3::new(0.3, -0.7, 2.0);
+        for (axis, angle) in [(DVec3::new(1.0, 2.0, 3.0), 0.7), (DVec3::new(-2.0, 0.5, 1.0), 2.1), (DVec3::Y, 1.0)] {
+            let q = Quat::from_axis_angle(axis.normalize(), angle);
+            let m = q.to_mat();
+            let extent = (0..3).map(|k| (radii[k] * m.col(k).y).powi(2)).sum::<f64>().sqrt();
+            for frac in [0.0, 0.3, -0.8, 0.99] {
+                let y0 = centre.y + frac * extent;
+                let pts = section_outline(centre, q, radii, y0, 64).unwrap();
+                for p in &pts {
+                    let v = surface_value(DVec3::new(p.0, y0, p.1), centre, q, radii);
+                    assert!((v - 1.0).abs() < 1e-9, "{axis} {frac}: {v}");
+                }
+            }
+            assert!(section_outline(centre, q, radii, centre.y + 1.001 * extent, 36).is_none());
+        }
+    }
+
+    #[test]
+    fn outlines_are_clipped_to_the_box() {
+        let square = [(-1.0, -1.0), (3.0, -1.0), (3.0, 3.0), (-1.0, 3.0)];
+        let c = clip_to_box(&square, (0.0, 0.0), (2.0, 2.0));
+        assert_eq!(c.len(), 4);
+        assert!(c.iter().all(|p| (0.0..=2.0).contains(&p.0) && (0.0..=2.0).contains(&p.1)));
+        let area: f64 = (0..c.len()).map(|i| c[i].0 * c[(i + 1) % c.len()].1 - c[(i + 1) % c.len()].0 * c[i].1).sum::<f64>() * 0.5;
+        assert!((area.abs() - 4.0).abs() < 1e-12, "{area}");
+        // wholly outside: nothing
+        assert!(clip_to_box(&[(5.0, 5.0), (6.0, 5.0), (6.0, 6.0)], (0.0, 0.0), (2.0, 2.0)).is_empty());
     }
 }
