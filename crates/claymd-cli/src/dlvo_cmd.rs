@@ -165,7 +165,7 @@ pub struct CalibrateArgs {
     /// fit rule above the core
     #[arg(long, value_enum, default_value_t = Rule::BarrierMatched)]
     rule: Rule,
-    /// core rule: vertex (C¹ + vertex at --h-v-nm) or depth (C¹ + DLVO primary-minimum depth)
+    /// core rule: vertex (C¹ + vertex at --h-v-nm), depth (C¹ + DLVO primary-minimum depth) or curvature (C¹ + DLVO primary-minimum stiffness)
     #[arg(long, value_enum, default_value_t = Core::Vertex)]
     core: Core,
     /// start of the core and of the fitted range (nm)
@@ -193,6 +193,8 @@ enum Core {
     Vertex,
     /// C¹ + depth
     Depth,
+    /// C¹ + the stiffness of the DLVO primary minimum
+    Curvature,
 }
 
 /// `claymd calibrate`.
@@ -209,6 +211,7 @@ pub fn calibrate_cmd(a: CalibrateArgs) -> Result<ExitCode, claymd::Error> {
         core: match a.core {
             Core::Vertex => CoreRule::Vertex { h_v_nm: a.h_v_nm },
             Core::Depth => CoreRule::Depth,
+            Core::Curvature => CoreRule::Curvature,
         },
         fit: match a.rule {
             Rule::BarrierMatched => FitRule::BarrierMatched,

@@ -27,6 +27,14 @@ pub enum CoreRule {
     },
     /// C¹ at h_th with the DLVO primary-minimum depth imposed
     Depth,
+    /// C¹ at h_th with the stiffness 2a_q of the DLVO primary minimum, U''(h_pm) (central
+    /// differences of the target energy), but kept within [a_vertex, a_max]: never softer than
+    /// the vertex rule (0.357 nm) gives this pair, never stiffer than the stiffest core the
+    /// vertex rule gives any of the six pairs, so the time-step bound (docs/model.md#time-step)
+    /// is unchanged. With the kaolinite tables the face pairs take that largest core (their
+    /// primary minima are ≈ 100× stiffer than the bound allows) and the edge pairs' cores
+    /// stiffen to their DLVO values, 50–300× the vertex rule's (docs/model.md#calibration)
+    Curvature,
 }
 
 /// How the radial function is fitted above h_th.
@@ -159,6 +167,18 @@ fn gauss(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
 
 /// Fit one domain pair's radial function to the DLVO model.
 pub fn fit_pair(model: &DlvoModel, pair: DomainPair, s: &CalibrationSettings) -> PairFit {
+    let cap = match s.core {
+        CoreRule::Curvature => {
+            let v = CalibrationSettings { core: CoreRule::Vertex { h_v_nm: 0.357 }, ..s.clone() };
+            DomainPair::ALL.iter().map(|&p| fit_with_cap(model, p, &v, f64::INFINITY).params.a_q).fold(0.0, f64::max)
+        }
+        _ => f64::INFINITY,
+    };
+    fit_with_cap(model, pair, s, cap)
+}
+
+/// [`fit_pair`] with the largest core coefficient a_q of the `curvature` rule given.
+fn fit_with_cap(model: &DlvoModel, pair: DomainPair, s: &CalibrationSettings, a_max: f64) -> PairFit {
     let kt = model.electrolyte.kt();
     let n = 400;
     // uniform in h (the far range, where the barrier sits, then weighs as much as the near one)
@@ -233,6 +253,21 @@ pub fn fit_pair(model: &DlvoModel, pair: DomainPair, s: &CalibrationSettings) ->
             let b_q = du_th - 2.0 * a_q * h_th;
             (a_q, b_q, u_th - a_q * h_th * h_th - b_q * h_th)
         }
+        CoreRule::Curvature => {
+            let a_vertex = du_th / (2.0 * (h_th - 0.357e-3));
+            let a_q = match model.extrema(pair).primary {
+                Some(pm) => {
+                    // U'' in J/m² → 1e-15 J/µm² (×1e-12/1e-15)
+                    let e = 1e-12;
+                    let u = |h: f64| model.pair_energy(pair, h) / s.eta_chi_ref;
+                    let upp = (u(pm.h + e) - 2.0 * u(pm.h) + u(pm.h - e)) / (e * e);
+                    (0.5 * upp * 1e-12 / crate::units::ENERGY_J).min(a_max).max(a_vertex)
+                }
+                None => a_vertex,
+            };
+            let b_q = du_th - 2.0 * a_q * h_th;
+            (a_q, b_q, u_th - a_q * h_th * h_th - b_q * h_th)
+        }
         CoreRule::Depth => {
             let pm = model.extrema(pair).primary.map(|p| p.value * kt / crate::units::ENERGY_J).unwrap_or(u_th - 1.0);
             let a_q = du_th * du_th / (4.0 * (u_th - pm));
@@ -279,6 +314,37 @@ mod tests {
         let (u_th, _) = RadialParams { h_th: 0.0, ..p }.eval(0.0005);
         assert!((u_th + 1.6747).abs() < 1e-3, "U(0.5 nm) = {u_th}");
         assert!((p.core_stiffness_n_per_m() - 1.81e4).abs() < 100.0);
+    }
+
+    #[test]
+    fn curvature_rule_stiffens_the_edge_cores_to_the_dlvo_minimum_within_the_time_step_bound() {
+        let curv = CalibrationSettings { core: CoreRule::Curvature, ..Default::default() };
+        for ph in [4.0, 8.0] {
+            let model = DlvoModel::kaolinite(ph);
+            let (v, c) = (calibrate(&model, &CalibrationSettings::default()), calibrate(&model, &curv));
+            let max = |f: &[PairFit]| f.iter().map(|f| f.params.a_q).fold(0.0, f64::max);
+            assert_eq!(max(&v), max(&c), "pH {ph}: the stiffest core, hence the time-step bound, is unchanged");
+            for (v, c) in v.iter().zip(&c) {
+                let label = format!("pH {ph} {}", c.pair.label());
+                // the fit above the core is untouched
+                assert_eq!((v.params.gamma_sb, v.params.c6, v.params.c3), (c.params.gamma_sb, c.params.c6, c.params.c3), "{label}");
+                assert!(c.params.a_q >= v.params.a_q, "{label}: never softer than the vertex rule");
+                // C¹ at h_th
+                let h = c.params.h_th;
+                let (below, above) = (c.params.eval(h * (1.0 - 1e-9)), c.params.eval(h * (1.0 + 1e-9)));
+                assert!((below.0 - above.0).abs() < 1e-6 * above.0.abs().max(1.0), "{label}: U {below:?} vs {above:?}");
+                assert!((below.1 - above.1).abs() < 1e-4 * above.1.abs().max(1.0), "{label}: U' {below:?} vs {above:?}");
+                if c.pair.label().contains('E') {
+                    // the DLVO primary-minimum stiffness, here by a central difference of half the step
+                    let pm = c.target.primary.expect("edge pairs have a primary minimum").h;
+                    let e = 0.5e-12;
+                    let u = |x: f64| model.pair_energy(c.pair, x);
+                    let k = (u(pm + e) - 2.0 * u(pm) + u(pm - e)) / (e * e) * 1e-12 / crate::units::ENERGY_J;
+                    assert!((2.0 * c.params.a_q - k).abs() < 1e-3 * k, "{label}: 2a_q = {} vs U'' = {k}", 2.0 * c.params.a_q);
+                    assert!(c.params.a_q > 50.0 * v.params.a_q, "{label}: {} vs vertex {}", c.params.a_q, v.params.a_q);
+                }
+            }
+        }
     }
 
     #[test]
