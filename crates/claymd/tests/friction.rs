@@ -391,3 +391,31 @@ fn the_ledger_closes_with_either_friction_normal() {
         assert!(err <= 1e-4, "{normal}: the ledger drifts by {err:e}");
     }
 }
+
+#[test]
+fn the_gap_aware_list_gives_bitwise_the_trajectory_of_the_full_list() {
+    // a small skin and a hot sample make the lists rebuild often (and at different steps:
+    // the gap-aware list also watches rotations); friction on, so the springs are carried
+    // across rebuilds of two different lists. A pair wrongly left out would change the forces.
+    // (Positions are wrapped into the box at rebuilds, so over long runs, where platelets cross
+    // the box between the two lists' rebuilds, trajectories agree only to round-off; in these
+    // 1000 steps they agree bitwise.)
+    let o = ["friction.mu=0.5", "friction.h_f=0.2", "neighbor.skin=0.0005"];
+    let mut full = columns(&[&o[..], &["neighbor.gap_aware=false"]].concat(), 1e6);
+    let mut gap = columns(&o, 1e6);
+    assert!(
+        gap.neighbor_list().pairs() < full.neighbor_list().pairs(),
+        "{} vs {}",
+        gap.neighbor_list().pairs(),
+        full.neighbor_list().pairs()
+    );
+    for _ in 0..1000 {
+        full.step().unwrap();
+        gap.step().unwrap();
+    }
+    let (bf, bg) = (full.neighbor_list().builds, gap.neighbor_list().builds);
+    assert!(bf > 3 && bg > 3, "rebuilds: {bf} (full), {bg} (gap-aware)");
+    assert!(gap.thermo().contacts > 0, "the friction path ran on real contacts");
+    assert!(full.system() == gap.system(), "the gap-aware list changed the trajectory");
+    assert!(full.ledger() == gap.ledger(), "the gap-aware list changed the energy ledger");
+}

@@ -153,8 +153,9 @@ pub fn stacks(n: usize, ff_pairs: &[(u32, u32)]) -> (f64, u64) {
     (big.iter().sum::<u64>() as f64 / big.len() as f64, *big.iter().max().expect("non-empty"))
 }
 
-/// The microfabric of `sys` over the pairs of `nl` (pairs beyond the list are not seen),
-/// counting a pair as associated when its exact gap is ≤ `h_assoc` (µm).
+/// The microfabric of `sys` over the pairs within the centre range of `nl` (the pairs of a
+/// plain list; with a gap-aware list, every pair within its r_list, listed anew), counting a
+/// pair as associated when its exact gap is ≤ `h_assoc` (µm).
 pub fn measure(sys: &System, nl: &NeighborList, h_assoc: f64) -> Microfabric {
     let n = sys.len();
     let mut out = Microfabric::default();
@@ -167,6 +168,16 @@ pub fn measure(sys: &System, nl: &NeighborList, h_assoc: f64) -> Microfabric {
     if nl.start.len() != n + 1 {
         return out;
     }
+    // a gap-aware list leaves out pairs that cannot reach the gap cut-off, which the
+    // histogram and the associations still see: list every pair within the centre range
+    let all;
+    let nl = match nl.gap_filter {
+        Some(_) => {
+            all = NeighborList::centre_pairs(sys, nl.r_list);
+            &all
+        }
+        None => nl,
+    };
     let reach = H_RANGE.max(h_assoc);
     let rim: Vec<f64> = (0..n).map(|k| sys.species[sys.particles.kind[k] as usize].radii.max_element()).collect();
     let shapes: Vec<Sym3> = (0..n).into_par_iter().map(|k| shape(sys, k)).collect();

@@ -64,6 +64,7 @@ impl LoadedConfig {
                 ThermostatKind::Local => Some(Damping::Local(LocalDamping { coefficient: t.coefficient })),
             },
             skin: c.neighbor.skin,
+            gap_aware: c.neighbor.gap_aware,
             friction,
             stage_friction,
             motions,

@@ -339,11 +339,15 @@ pub struct NeighborConfig {
     /// Verlet skin (µm)
     #[serde(default = "default_skin")]
     pub skin: f64,
+    /// list only the pairs whose gap can come within the gap cut-off before the next rebuild
+    /// (clay; no effect for Gay-Berne)
+    #[serde(default = "default_true")]
+    pub gap_aware: bool,
 }
 
 impl Default for NeighborConfig {
     fn default() -> Self {
-        NeighborConfig { skin: default_skin() }
+        NeighborConfig { skin: default_skin(), gap_aware: true }
     }
 }
 

@@ -45,6 +45,15 @@ impl Model {
         }
     }
 
+    /// The largest gap cut-off h_c of the potential (µm), for the gap-aware neighbour list;
+    /// None for Gay-Berne, whose pairs interact at any gap within the centre cut-off.
+    pub fn gap_cutoff(&self) -> Option<f64> {
+        match self {
+            Model::GayBerne { .. } => None,
+            Model::Clay { pot, .. } => Some(pot.max_gap_cutoff()),
+        }
+    }
+
     /// Gap up to which a pair counts as associated (µm): the clay potential's `h_assoc`, 20 nm
     /// for Gay-Berne (which has no such parameter).
     pub fn h_assoc(&self) -> f64 {

@@ -2,6 +2,11 @@
 //! pair whose centre distance is below r_c + skin, rebuilt only when some pair could have
 //! come closer than r_c since the last build.
 //!
+//! With a gap filter (the clay potential, whose pairs interact only while their surface gap is
+//! below a gap cut-off h_c), the list keeps only the pairs within r_c + skin whose gap **can**
+//! come below h_c before the next rebuild, from a bound that holds for the Berne–Pechukas and
+//! the exact gap alike ([`GapFilter`]); the rebuild rule then watches rotations too.
+//!
 //! The half list holds, for each particle i, its partners j > i in ascending order, and a
 //! transposed index lists for each j the pairs where it is the second member (also ascending
 //! in i). The force loop sums each particle's pair terms in ascending partner order, so the
@@ -10,7 +15,7 @@
 pub mod cells;
 
 use crate::error::{Error, Result};
-use crate::math::DVec3;
+use crate::math::{DMat3, DVec3, Quat};
 use crate::system::{Domain, System};
 use cells::CellGrid;
 use rayon::prelude::*;
@@ -37,6 +42,29 @@ pub struct NeighborList {
     pub reference: ListReference,
     /// number of builds so far
     pub builds: u64,
+    /// the gap filter, for potentials with a gap cut-off (None: every pair within r_list)
+    pub gap_filter: Option<GapFilter>,
+}
+
+/// Which pairs within r_c + skin a gap-aware list keeps.
+///
+/// For ellipsoids with shape matrices G_k = R_k diag(a_k², b_k², c_k²) R_kᵀ, the support
+/// half-width along a unit vector u is s_k(u) = √(uᵀG_k u) = |D_k R_kᵀ u|. For G = G_i + G_j and
+/// unit u, (uᵀG⁻¹u)(uᵀGu) ≥ 1 (Cauchy–Schwarz on G^½u, G^−½u), so the Berne–Pechukas contact
+/// distance σ₁₂ = (½ r̂ᵀG⁻¹r̂)^−½ ≤ √(2(s_i² + s_j²)); and the exact gap d ≥ r − s_i − s_j ≥
+/// r − √(2(s_i² + s_j²)). Either gap is ≤ h_c only if, with S_k(r) = |D_k R_kᵀ r| = r s_k(r̂),
+///
+///   f(r) = r² − h_c r ≤ √(2(S_i(r)² + S_j(r)²)).
+///
+/// Until the next rebuild the pair vector moves by |Δr| ≤ δ = skin (the translation rule) and
+/// each body turns by an angle θ_k with a_max,k · 2 sin(θ_k/2) ≤ w = skin/2 (the rotation rule);
+/// then S_k(r) ≤ S_k(r₀) + a_k δ + w (r₀ + δ), and f is increasing beyond h_c/2, so a pair is
+/// left out when r₀ − δ ≥ h_c/2 and f(r₀ − δ) > √(2(U_i² + U_j²)) with U_k that bound. No pair
+/// that can interact before the next rebuild is left out.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GapFilter {
+    /// the largest gap cut-off h_c of the potential (µm)
+    pub h_c: f64,
 }
 
 /// Positions and box at the last build (part of the checkpoint, so that a resumed run makes
@@ -47,12 +75,51 @@ pub struct ListReference {
     pub x: Vec<DVec3>,
     /// box lengths at the build
     pub len: DVec3,
+    /// orientations at the build (kept with a gap filter, whose rebuild rule watches rotations)
+    #[serde(default)]
+    pub q: Vec<Quat>,
 }
 
 impl NeighborList {
     /// Empty list for cut-off `r_cut` and `skin`.
     pub fn new(r_cut: f64, skin: f64) -> Self {
         NeighborList { r_list: r_cut + skin, skin, ..Default::default() }
+    }
+
+    /// The same list, keeping only the pairs whose gap can come within `h_c` ([`GapFilter`]).
+    pub fn with_gap_filter(mut self, h_c: Option<f64>) -> Self {
+        self.gap_filter = h_c.map(|h_c| GapFilter { h_c });
+        self
+    }
+
+    /// Every pair of `sys` whose centre distance is now below `r_list` (no skin, no gap
+    /// filter; positions need not be wrapped): for measures that look beyond the gap cut-off.
+    pub fn centre_pairs(sys: &System, r_list: f64) -> NeighborList {
+        let mut nl = NeighborList::new(r_list, 0.0);
+        nl.build_from(&sys.particles.x, &[], sys, &sys.domain);
+        nl
+    }
+
+    /// The largest rim displacement 2 a_k sin(θ_k/2) of a body since the last build, θ_k the
+    /// angle between its orientation now and then (0 without saved orientations).
+    fn max_rim_turn(&self, sys: &System) -> f64 {
+        let q0 = &self.reference.q;
+        if q0.len() != sys.len() {
+            return 0.0;
+        }
+        let p = &sys.particles;
+        (0..sys.len())
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|k| {
+                let (a, b) = (q0[k], p.q[k]);
+                // vector part of a* b: sin(θ/2) times the axis, over |a||b|
+                let (va, vb) = (DVec3::new(a.x, a.y, a.z), DVec3::new(b.x, b.y, b.z));
+                let v = a.w * vb - b.w * va - va.cross(vb);
+                let s = v.length() / (a.norm_sq() * b.norm_sq()).sqrt();
+                2.0 * sys.species[p.kind[k] as usize].radii.max_element() * s
+            })
+            .reduce(|| 0.0, f64::max)
     }
 
     /// Number of pairs in the list.
@@ -77,8 +144,12 @@ impl NeighborList {
 
     /// True when some pair may have come within r_c since the last build:
     /// 2 max|Δx| + r_list · max|ΔL/L| > skin, with Δx measured after removing the affine
-    /// box deformation. Conservative for any motion and any box change.
+    /// box deformation; with a gap filter also when some body's rim has turned by more than
+    /// skin/2 (2 a sin(θ/2) > skin/2). Conservative for any motion and any box change.
     pub fn needs_rebuild(&self, sys: &System) -> bool {
+        if self.gap_filter.is_some() && (self.reference.q.len() != sys.len() || 2.0 * self.max_rim_turn(sys) > self.skin) {
+            return true;
+        }
         let rf = &self.reference;
         if rf.x.len() != sys.len() {
             return true;
@@ -106,26 +177,54 @@ impl NeighborList {
     pub fn build(&mut self, sys: &mut System) -> Result<()> {
         self.check_box(&sys.domain)?;
         sys.wrap_all();
-        self.build_from(&sys.particles.x, &sys.domain);
-        self.reference = ListReference { x: sys.particles.x.clone(), len: sys.domain.len };
+        let q = if self.gap_filter.is_some() { sys.particles.q.clone() } else { Vec::new() };
+        self.build_from(&sys.particles.x, &q, sys, &sys.domain);
+        self.reference = ListReference { x: sys.particles.x.clone(), len: sys.domain.len, q };
         Ok(())
     }
 
     /// Rebuild from saved reference positions without touching the system (used on resume, so
     /// the list and its reference are exactly those of the uninterrupted run).
-    pub fn restore(&mut self, reference: ListReference, domain: &Domain) -> Result<()> {
-        self.check_box(domain)?;
-        let mut d = domain.clone();
+    pub fn restore(&mut self, reference: ListReference, sys: &System) -> Result<()> {
+        self.check_box(&sys.domain)?;
+        let mut d = sys.domain.clone();
         d.len = reference.len;
-        self.build_from(&reference.x, &d);
+        self.build_from(&reference.x, &reference.q, sys, &d);
         self.reference = reference;
         Ok(())
     }
 
-    fn build_from(&mut self, x: &[DVec3], domain: &Domain) {
+    /// Build from positions `x` (and, with a gap filter, orientations `q`; the shapes come
+    /// from `sys`'s species).
+    fn build_from(&mut self, x: &[DVec3], q: &[Quat], sys: &System, domain: &Domain) {
         let n = x.len();
         let grid = CellGrid::build(x, domain, self.r_list);
         let rl2 = self.r_list * self.r_list;
+        // with a gap filter: D_k R_kᵀ and the largest radius of each body
+        let filter = self.gap_filter.filter(|_| q.len() == n);
+        let shapes: Vec<(DMat3, f64)> = match filter {
+            Some(_) => (0..n)
+                .into_par_iter()
+                .map(|k| {
+                    let radii = sys.species[sys.particles.kind[k] as usize].radii;
+                    (DMat3::from_diagonal(radii) * q[k].to_mat().transpose(), radii.max_element())
+                })
+                .collect(),
+            None => Vec::new(),
+        };
+        let (delta, w) = (self.skin, 0.5 * self.skin);
+        let keep = |i: usize, j: usize, d: DVec3| -> bool {
+            let Some(GapFilter { h_c }) = filter else { return true };
+            let r0 = d.length();
+            let rho = r0 - delta;
+            if rho < 0.5 * h_c {
+                return true;
+            }
+            let f = rho * rho - h_c * rho;
+            let u = |(m, a): (DMat3, f64)| (m * d).length() + a * delta + w * (r0 + delta);
+            let (ui, uj) = (u(shapes[i]), u(shapes[j]));
+            f <= 0.0 || f * f <= 2.0 * (ui * ui + uj * uj)
+        };
         const BLOCK: usize = 256;
         let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
             .into_par_iter()
@@ -140,7 +239,7 @@ impl NeighborList {
                     grid.for_each_candidate(i, |j| {
                         if j > i {
                             let d = domain.minimum_image(x[j] - xi);
-                            if d.length_squared() < rl2 {
+                            if d.length_squared() < rl2 && keep(i, j, d) {
                                 partners.push(j as u32);
                             }
                         }

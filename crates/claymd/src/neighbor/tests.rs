@@ -108,3 +108,112 @@ fn rebuild_rule_triggers_at_half_skin_and_on_box_change() {
     sys.particles.x = x;
     assert!(nl.needs_rebuild(&sys), "a box strain of skin/r_list triggers a rebuild");
 }
+
+/// Platelets (semi-axes 1, 1, 0.1 µm) at random positions and orientations.
+fn random_platelets(n: usize, len: DVec3, seed: u64) -> System {
+    use rand::{Rng, SeedableRng};
+    let mut sys = random_system(n, len, seed);
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x9e37);
+    for q in sys.particles.q.iter_mut() {
+        let axis = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5);
+        *q = Quat::from_axis_angle(axis.normalize(), rng.gen::<f64>() * std::f64::consts::PI);
+    }
+    sys
+}
+
+/// Pairs whose Berne–Pechukas or exact gap is ≤ h_c and whose centre distance is < r_c.
+fn interacting(sys: &System, r_c: f64, h_c: f64) -> Vec<(u32, u32)> {
+    use crate::interaction::geometry::{exact_gap, BpGeometry};
+    use crate::math::Sym3;
+    let p = &sys.particles;
+    let g = |k: usize| Sym3::rotate_diag(&p.q[k].to_mat(), sys.species[0].radii * sys.species[0].radii);
+    let mut out = Vec::new();
+    for i in 0..sys.len() {
+        for j in i + 1..sys.len() {
+            let r = sys.domain.minimum_image(p.x[j] - p.x[i]);
+            if r.length() >= r_c {
+                continue;
+            }
+            let (gi, gj) = (g(i), g(j));
+            let bp = BpGeometry::new(&gi, &gj, r).gap();
+            let exact = exact_gap(&gi, &gj, r, r.normalize()).d;
+            if bp <= h_c || exact <= h_c {
+                out.push((i as u32, j as u32));
+            }
+        }
+    }
+    out
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+    /// The gap-aware list misses no pair that comes within the gap cut-off (Berne–Pechukas or
+    /// exact) while every body moves and turns up to the rebuild rule's limits.
+    #[test]
+    fn gap_aware_list_keeps_every_pair_that_can_interact_before_the_next_rebuild(
+        n in 20usize..300,
+        l in 7.0f64..14.0,
+        seed in any::<u64>(),
+        move_frac in 0.5f64..1.0,
+        turn_frac in 0.5f64..1.0,
+    ) {
+        use rand::{Rng, SeedableRng};
+        let (r_c, skin, h_c) = (2.25, 0.1, 0.25);
+        let mut sys = random_platelets(n, DVec3::splat(l), seed);
+        let mut nl = NeighborList::new(r_c, skin).with_gap_filter(Some(h_c));
+        nl.build(&mut sys).unwrap();
+        let kept = listed(&nl);
+        check_transpose(&nl, n);
+        // every listed pair is within r_list; the filter only removes pairs
+        let centre = brute_force(&sys, r_c + skin);
+        prop_assert!(kept.iter().all(|p| centre.binary_search(p).is_ok()));
+        // move every body by up to skin/2 and turn it until its rim has moved up to skin/2
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed.wrapping_add(1));
+        let unit = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus| {
+            DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
+        };
+        for k in 0..n {
+            sys.particles.x[k] += unit(&mut rng) * (0.5 * skin * move_frac * 0.999);
+            // 2 a sin(θ/2) = skin/2 · frac with a = 1
+            let theta = 2.0 * (0.25 * skin * turn_frac * 0.999).asin();
+            sys.particles.q[k] = (Quat::from_axis_angle(unit(&mut rng), theta) * sys.particles.q[k]).normalize();
+        }
+        prop_assert!(!nl.needs_rebuild(&sys));
+        for pair in interacting(&sys, r_c, h_c) {
+            prop_assert!(kept.binary_search(&pair).is_ok(), "pair {:?} can interact but is not listed", pair);
+        }
+    }
+}
+
+#[test]
+fn gap_aware_list_leaves_out_far_pairs_of_a_stack_and_rebuilds_on_rotation() {
+    // a column of 12 parallel platelets 0.25 µm apart: the plain list holds every pair within
+    // 2.35 µm, the gap-aware list only those that can come within h_c = 0.25 µm
+    let mut p = Particles::default();
+    for k in 0..12 {
+        p.push(k + 1, 0, DVec3::new(5.0, 5.0, 1.0 + 0.25 * k as f64), Quat::IDENTITY);
+    }
+    let mut sys = System {
+        particles: p,
+        species: vec![Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)],
+        domain: Domain::new(DVec3::ZERO, DVec3::splat(10.0)),
+        step: 0,
+        time: 0.0,
+    };
+    let mut plain = NeighborList::new(2.25, 0.1);
+    plain.build(&mut sys).unwrap();
+    let mut gap = NeighborList::new(2.25, 0.1).with_gap_filter(Some(0.25));
+    gap.build(&mut sys).unwrap();
+    assert_eq!(plain.pairs(), brute_force(&sys, 2.35).len());
+    // kept: separations 0.25, 0.5, 0.75 (r₀ − δ ≤ …); left out: 1.0 µm and beyond
+    let seps: Vec<f64> = listed(&gap).iter().map(|&(i, j)| 0.25 * (j - i) as f64).collect();
+    assert!(seps.iter().all(|&s| s <= 0.75 + 1e-12) && seps.contains(&0.75), "{seps:?}");
+    assert!(gap.pairs() < plain.pairs() / 2, "{} of {}", gap.pairs(), plain.pairs());
+    // turning one platelet until its rim has moved skin/2 triggers a rebuild, just less does not
+    let turn = |frac: f64| Quat::from_axis_angle(DVec3::X, 2.0 * (0.25 * 0.1 * frac).asin());
+    sys.particles.q[3] = turn(0.999);
+    assert!(!gap.needs_rebuild(&sys) && !plain.needs_rebuild(&sys));
+    sys.particles.q[3] = turn(1.001);
+    assert!(gap.needs_rebuild(&sys), "rotation counts for the gap-aware list");
+    assert!(!plain.needs_rebuild(&sys), "the plain list does not watch rotations");
+}

@@ -24,6 +24,8 @@ pub struct Plan {
     pub thermostat: Option<Damping>,
     /// Verlet skin (µm)
     pub skin: f64,
+    /// gap-aware neighbour list (`[neighbor] gap_aware`)
+    pub gap_aware: bool,
     /// the friction of a plain run (`[friction]`), when on
     pub friction: Option<Friction>,
     /// friction during each stage (its override, else `[friction]`), one per `[[stage]]`

@@ -147,6 +147,11 @@ impl Clay {
         &self.p
     }
 
+    /// The largest gap cut-off r_c − d_e over the type pairs (µm).
+    pub fn max_gap_cutoff(&self) -> f64 {
+        self.gap_cut.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+
     /// Gap cut-off r_c − d_e for a type pair (µm).
     pub fn gap_cutoff(&self, ki: u32, kj: u32) -> f64 {
         self.gap_cut[ki as usize * self.ntypes + kj as usize]

@@ -86,7 +86,7 @@ impl Simulation {
         Simulation {
             system,
             model: plan.model.clone(),
-            nl: NeighborList::new(plan.model.cutoff(), plan.skin),
+            nl: NeighborList::new(plan.model.cutoff(), plan.skin).with_gap_filter(plan.model.gap_cutoff().filter(|_| plan.gap_aware)),
             dt: plan.dt,
             rotation: plan.rotation,
             thermostat: plan.thermostat.clone(),
@@ -118,7 +118,7 @@ impl Simulation {
         let mut sim = Simulation::new(plan, saved.system);
         sim.friction = None;
         sim.friction_static = None;
-        sim.nl.restore(saved.neighbor, &sim.system.domain)?;
+        sim.nl.restore(saved.neighbor, &sim.system)?;
         sim.nl.builds = saved.neighbor_builds;
         sim.ledger = saved.ledger;
         sim.last = saved.last;
