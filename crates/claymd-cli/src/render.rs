@@ -3,8 +3,8 @@
 //! θ = atan2(n_x, n_z) folded to [0°, 180°).
 //!
 //! Two views. The default is a **thin section**, as a petrographic thin section or an SEM
-//! image of a cut surface shows clay: the plane y = y₀ cuts each platelet it meets in an
-//! ellipse, and only those ellipses are drawn, so that a 2 µm disc seen edge-on is a 0.2 µm
+//! image of a cut surface shows clay: the plane y = y₀ (through the particle nearest the
+//! middle of the box) cuts each platelet it meets in an ellipse, and only those ellipses are drawn, so that a 2 µm disc seen edge-on is a 0.2 µm
 //! sliver and a stack is a row of slivers. With `--slab-um W` every platelet whose centre lies
 //! within W/2 of y₀ is drawn as its whole projected outline (the paper's picture).
 
@@ -26,8 +26,8 @@ pub struct RenderArgs {
     /// instead of the thin section at y = y₀
     #[arg(long = "slab-um")]
     slab: Option<f64>,
-    /// the plane of the section, or the centre of the slab, along y (µm; default: the middle of
-    /// the box for a section, the particle nearest it for a slab)
+    /// the plane of the section, or the centre of the slab, along y (µm; default: the centre of
+    /// the particle nearest the middle of the box)
     #[arg(long = "y-um")]
     y_centre: Option<f64>,
     /// output PNG (default: DIR/fabric_step<S>.png)
@@ -175,11 +175,11 @@ fn draw(a: &RenderArgs) -> Result<PathBuf, claymd::Error> {
     let len = f.hi - f.lo;
     let mid = f.lo.y + 0.5 * len.y;
     let slab = a.slab;
-    let ymid = match (a.y_centre, slab) {
-        (Some(y), _) => y,
-        (None, None) => mid,
-        (None, Some(_)) => f.rows.iter().map(|r| r[cy]).min_by(|p, q| (p - mid).abs().total_cmp(&(q - mid).abs())).unwrap_or(mid),
-    };
+    // default: through the centre of the particle nearest the middle of the box, so that the
+    // plane cuts at least one platelet (the mid-plane of a lattice may fall between layers)
+    let ymid = a
+        .y_centre
+        .unwrap_or_else(|| f.rows.iter().map(|r| r[cy]).min_by(|p, q| (p - mid).abs().total_cmp(&(q - mid).abs())).unwrap_or(mid));
     let out =
         a.output.clone().unwrap_or_else(|| dump.parent().unwrap_or(std::path::Path::new(".")).join(format!("fabric_step{}.png", f.step)));
     crate::plot::init_font();

@@ -338,9 +338,20 @@ fn render_draws_the_microfabric_of_a_run() {
     let cfg = repo().join("examples/quickstart.toml");
     let run = ["run", cfg.to_str().unwrap(), "--quiet", "--set", "run.steps=0", "--output", out.to_str().unwrap()];
     assert!(claymd(&run, &dir).status.success());
-    let o = claymd(&["render", out.to_str().unwrap()], &dir);
+    // the slab of one platelet diameter about the particle nearest the middle: one lattice layer
+    let o = claymd(&["render", out.to_str().unwrap(), "--slab-um", "2"], &dir);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("drew 100 platelets of 1000"), "one lattice layer of the 10×10×10 sample: {}", stderr(&o));
+    // the thin section (default) at the middle of the box cuts some platelets, not all
+    let o = claymd(&["render", out.to_str().unwrap()], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cut: usize = stderr(&o)
+        .split("the section cuts ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{}", stderr(&o)));
+    assert!(cut > 0 && cut < 1000, "{}", stderr(&o));
     let png = std::fs::read(out.join("fabric_step0.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     // a dump without orientations is refused with the missing column named
