@@ -55,14 +55,10 @@ pub fn fabric_angle(n: DVec3) -> f64 {
     n.x.atan2(n.z).to_degrees().rem_euclid(180.0)
 }
 
-/// Outline of the orthographic projection of an ellipsoid on the x–z plane: the ellipse of the
-/// (x, z) block of Q = R S² Rᵀ.
-pub fn projected_outline(centre: DVec3, q: Quat, radii: DVec3, points: usize) -> Vec<(f64, f64)> {
-    let r: DMat3 = q.to_mat();
-    let s2 = radii * radii;
-    let qm = |a: usize, b: usize| s2.x * r.x_axis[a] * r.x_axis[b] + s2.y * r.y_axis[a] * r.y_axis[b] + s2.z * r.z_axis[a] * r.z_axis[b];
-    let (a, b, c) = (qm(0, 0), qm(0, 2), qm(2, 2));
-    // eigen-decomposition of [[a, b], [b, c]]
+/// The ellipse {c + u : uᵀ M⁻¹ u = 1} of a symmetric positive 2×2 matrix M = [[a, b], [b, c]]
+/// (its semi-axes are the square roots of M's eigenvalues), as a closed outline of `points`
+/// segments in (x, z).
+fn ellipse(centre: (f64, f64), (a, b, c): (f64, f64, f64), points: usize) -> Vec<(f64, f64)> {
     let tr = 0.5 * (a + c);
     let d = (0.25 * (a - c) * (a - c) + b * b).sqrt();
     let (l1, l2) = ((tr + d).max(0.0), (tr - d).max(0.0));
@@ -72,9 +68,18 @@ pub fn projected_outline(centre: DVec3, q: Quat, radii: DVec3, points: usize) ->
         .map(|k| {
             let t = std::f64::consts::TAU * k as f64 / points as f64;
             let (u, v) = (l1.sqrt() * t.cos(), l2.sqrt() * t.sin());
-            (centre.x + cp * u - sp * v, centre.z + sp * u + cp * v)
+            (centre.0 + cp * u - sp * v, centre.1 + sp * u + cp * v)
         })
         .collect()
+}
+
+/// Outline of the orthographic projection of an ellipsoid on the x–z plane: the ellipse of the
+/// (x, z) block of Q = R S² Rᵀ.
+pub fn projected_outline(centre: DVec3, q: Quat, radii: DVec3, points: usize) -> Vec<(f64, f64)> {
+    let r: DMat3 = q.to_mat();
+    let s2 = radii * radii;
+    let qm = |a: usize, b: usize| (0..3).map(|m| s2[m] * r.col(m)[a] * r.col(m)[b]).sum::<f64>();
+    ellipse((centre.x, centre.z), (qm(0, 0), qm(0, 2), qm(2, 2)), points)
 }
 
 /// The section of an ellipsoid by the plane y = `y0`, as a closed outline in (x, z), or `None`
@@ -83,7 +88,8 @@ pub fn projected_outline(centre: DVec3, q: Quat, radii: DVec3, points: usize) ->
 /// With Q = R S² Rᵀ (S the semi-axes) the ellipsoid is {p : (p − c)ᵀ Q⁻¹ (p − c) ≤ 1}. Its
 /// extent along y is √Q_yy, so the plane cuts it iff d² < Q_yy with d = y0 − c_y. Writing
 /// A = Q⁻¹, u = (p_x − c_x, p_z − c_z), the Schur complement of the (x, z) block gives the cut
-/// ellipse (u − u₀)ᵀ A_uu (u − u₀) = 1 − d²/Q_yy, centred at u₀ = −d A_uu⁻¹ (A_xy, A_zy).
+/// ellipse (u − u₀)ᵀ A_uu (u − u₀) = 1 − d²/Q_yy = k, centred at u₀ = −d A_uu⁻¹ (A_xy, A_zy):
+/// the ellipse of M = k A_uu⁻¹.
 pub fn section_outline(centre: DVec3, q: Quat, radii: DVec3, y0: f64, points: usize) -> Option<Vec<(f64, f64)>> {
     let r: DMat3 = q.to_mat();
     let d = y0 - centre.y;
@@ -98,27 +104,12 @@ pub fn section_outline(centre: DVec3, q: Quat, radii: DVec3, y0: f64, points: us
     let (a, b, c) = (am(0, 0), am(0, 2), am(2, 2));
     let (bx, bz) = (am(0, 1), am(2, 1));
     let det = a * c - b * b;
-    // u₀ = −d A_uu⁻¹ (A_xy, A_zy)
-    let (u0x, u0z) = (-d * (c * bx - b * bz) / det, -d * (a * bz - b * bx) / det);
-    // principal axes of A_uu / k: semi-axes 1/√λ
-    let (a, b, c) = (a / k, b / k, c / k);
-    let tr = 0.5 * (a + c);
-    let disc = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-    let (l1, l2) = (tr + disc, tr - disc);
-    if l2.is_nan() || l2 <= 0.0 {
+    if det.is_nan() || det <= 0.0 {
         return None;
     }
-    let phi = 0.5 * (2.0 * b).atan2(a - c);
-    let (cp, sp) = (phi.cos(), phi.sin());
-    Some(
-        (0..=points)
-            .map(|m| {
-                let t = std::f64::consts::TAU * m as f64 / points as f64;
-                let (u, v) = (t.cos() / l1.sqrt(), t.sin() / l2.sqrt());
-                (centre.x + u0x + cp * u - sp * v, centre.z + u0z + sp * u + cp * v)
-            })
-            .collect(),
-    )
+    // u₀ = −d A_uu⁻¹ (A_xy, A_zy)
+    let (u0x, u0z) = (-d * (c * bx - b * bz) / det, -d * (a * bz - b * bx) / det);
+    Some(ellipse((centre.x + u0x, centre.z + u0z), (k * c / det, -k * b / det, k * a / det), points))
 }
 
 /// Sutherland–Hodgman clipping of a closed outline to the rectangle [lo, hi] (so that the

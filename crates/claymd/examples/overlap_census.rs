@@ -5,19 +5,11 @@
 //!
 //! `cargo run --release -p claymd --example overlap_census -- DIR`
 
-use claymd::analysis::microfabric::{classify, PairClass};
+use claymd::analysis::microfabric::{classify, percentile, PairClass};
 use claymd::interaction::geometry::BpGeometry;
 use claymd::math::Sym3;
 use claymd::protocol::state::RunState;
 use std::path::PathBuf;
-
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return 0.0;
-    }
-    let rank = ((p / 100.0) * sorted.len() as f64).ceil() as usize;
-    sorted[rank.clamp(1, sorted.len()) - 1]
-}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = PathBuf::from(std::env::args().nth(1).ok_or("usage: overlap_census DIR")?);

@@ -115,7 +115,7 @@ pub fn classify(gi: &Sym3, gj: &Sym3, ni: DVec3, nj: DVec3, r: DVec3) -> PairGeo
 }
 
 /// Nearest-rank percentile `p` (0–100) of sorted values (0 for none).
-fn percentile(sorted: &[f64], p: f64) -> f64 {
+pub fn percentile(sorted: &[f64], p: f64) -> f64 {
     if sorted.is_empty() {
         return 0.0;
     }

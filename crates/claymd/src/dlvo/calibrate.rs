@@ -167,14 +167,19 @@ fn gauss(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
 
 /// Fit one domain pair's radial function to the DLVO model.
 pub fn fit_pair(model: &DlvoModel, pair: DomainPair, s: &CalibrationSettings) -> PairFit {
-    let cap = match s.core {
+    fit_with_cap(model, pair, s, core_cap(model, s))
+}
+
+/// The largest core coefficient a_q the `curvature` rule allows: the stiffest core of the
+/// vertex rule (0.357 nm) over the six domain pairs (∞ for the other rules).
+fn core_cap(model: &DlvoModel, s: &CalibrationSettings) -> f64 {
+    match s.core {
         CoreRule::Curvature => {
             let v = CalibrationSettings { core: CoreRule::Vertex { h_v_nm: 0.357 }, ..s.clone() };
             DomainPair::ALL.iter().map(|&p| fit_with_cap(model, p, &v, f64::INFINITY).params.a_q).fold(0.0, f64::max)
         }
         _ => f64::INFINITY,
-    };
-    fit_with_cap(model, pair, s, cap)
+    }
 }
 
 /// [`fit_pair`] with the largest core coefficient a_q of the `curvature` rule given.
@@ -287,7 +292,8 @@ fn fit_with_cap(model: &DlvoModel, pair: DomainPair, s: &CalibrationSettings, a_
 
 /// Fit all six domain pairs.
 pub fn calibrate(model: &DlvoModel, s: &CalibrationSettings) -> Vec<PairFit> {
-    DomainPair::ALL.iter().map(|&p| fit_pair(model, p, s)).collect()
+    let cap = core_cap(model, s);
+    DomainPair::ALL.iter().map(|&p| fit_with_cap(model, p, s, cap)).collect()
 }
 
 #[cfg(test)]
