@@ -158,7 +158,11 @@ fn drive(mut d: Driver, flag: Arc<AtomicBool>, dir: &Path, quiet: bool, watch: b
         watch_parent(&flag);
     }
     let pb = progress_bar(quiet, d.total_steps(), d.sim().system().step);
-    let res = d.run(&flag, &mut |s, _| pb.set_position(s));
+    // the run loop itself goes on a worker of the pool: every parallel loop of a step then runs
+    // inline or on the pool's own workers, instead of being handed over from the main thread
+    // and waited for (two context switches per loop, a dozen loops per step; at 288 platelets
+    // that was most of the one-thread run's time)
+    let res = rayon::scope(|_| d.run(&flag, &mut |s, _| pb.set_position(s)));
     pb.finish_and_clear();
     let summary = match res {
         Ok(s) => s,
