@@ -29,7 +29,7 @@ for n in 1000 10648; do
   side=$(python3 -c "print(round($n ** (1/3)))")
   for cores in 1 2; do
     l=$(lmp_rate "$cores" "gb_disc_$n.data")
-    c=$("$claymd" bench --json --sizes "$side" --threads "$cores" --steps "$steps" | python3 -c "import json,sys; print('%.3e' % json.loads(sys.stdin.readline())['particle_steps_per_s'])")
+    c=$("$claymd" bench --json --case gay-berne --sizes "$side" --threads "$cores" --steps "$steps" | python3 -c "import json,sys; print('%.3e' % json.loads(sys.stdin.readline())['particle_steps_per_s'])")
     printf '%-8s %-8s %-22s %-22s %.2f\n' "$n" "$cores" "$l" "$c" "$(python3 -c "print($c / $l)")"
   done
 done

@@ -1,7 +1,8 @@
 //! `claymd bench`: particle-steps per second of the Gay-Berne disc benchmark and of the dense
-//! clay column sample.
+//! clay column sample, with the memory, the neighbour build time and (with `--profile`) the
+//! time per phase of a step.
 
-use claymd::bench::{clay_dense, gb_disc};
+use claymd::bench::{clay_dense, clay_layout, gb_disc, gb_side};
 use claymd::protocol::Simulation;
 use std::process::ExitCode;
 
@@ -29,6 +30,15 @@ pub struct BenchArgs {
     /// --set overrides for the clay case (e.g. interaction.forces=reference)
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     set: Vec<String>,
+    /// sample sizes in platelets for both cases, instead of --sizes and the two clay columns
+    /// (each rounded to the nearest layout: n³ lattice, cols² × per-column columns);
+    /// e.g. 288,1000,10648,100000,1000000
+    #[arg(long, value_delimiter = ',')]
+    particles: Vec<usize>,
+    /// time each phase of a step (integration, box, neighbour list, sites, pair loop, gather,
+    /// rest of the forces, checks) and print the split
+    #[arg(long)]
+    profile: bool,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -52,21 +62,34 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, claymd::Error> {
         }
         return Ok(ExitCode::SUCCESS);
     }
+    let (sides, columns): (Vec<usize>, Vec<(usize, usize)>) = if a.particles.is_empty() {
+        (a.sizes.clone(), vec![(5, 40), (16, 42)])
+    } else {
+        (a.particles.iter().map(|&n| gb_side(n)).collect(), a.particles.iter().map(|&n| clay_layout(n)).collect())
+    };
     if a.case != Case::Clay {
-        for &n in &a.sizes {
+        for &n in &sides {
             for &t in &a.threads {
                 measure(&a, "gay-berne-discs-nve", t, || gb_disc(n))?;
             }
         }
     }
     if a.case != Case::GayBerne {
-        for &(cols, per_col) in &[(5usize, 40usize), (16, 42)] {
+        for &(cols, per_col) in &columns {
             for &t in &a.threads {
                 measure(&a, "clay-columns-ph8", t, || clay_dense(cols, per_col, 300.0, &a.set))?;
             }
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Resident and peak resident memory of this process (bytes), from /proc/self/status
+/// (Linux; `None` elsewhere).
+fn memory() -> Option<(u64, u64)> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let kb = |key: &str| -> Option<u64> { s.lines().find(|l| l.starts_with(key))?.split_whitespace().nth(1)?.parse().ok() };
+    Some((kb("VmRSS:")? * 1024, kb("VmHWM:")? * 1024))
 }
 
 fn measure(
@@ -76,11 +99,17 @@ fn measure(
     make: impl FnOnce() -> Result<Simulation, claymd::Error> + Send,
 ) -> Result<(), claymd::Error> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
-    let (np, wall, evaluated, screened, listed, builds) = pool.install(|| -> Result<_, claymd::Error> {
+    let m = pool.install(|| -> Result<Measured, claymd::Error> {
+        let t_setup = std::time::Instant::now();
         let mut sim = make()?;
+        let setup_s = t_setup.elapsed().as_secs_f64();
         for _ in 0..20 {
             sim.step()?;
         }
+        // one rebuild, timed (the contact history is carried over as in a run)
+        let t_build = std::time::Instant::now();
+        sim.rebuild_now()?;
+        let build_s = t_build.elapsed().as_secs_f64();
         let builds0 = sim.neighbor_list().builds;
         // pairs inside the centre cut-off (screened) at the start of the timed steps
         let rc2 = sim.model().cutoff().powi(2);
@@ -91,22 +120,45 @@ fn measure(
                 sim.system().domain.minimum_image(p.x[j] - p.x[i]).length_squared() < rc2
             })
             .count();
+        if a.profile {
+            sim.enable_profile();
+        }
         let t0 = std::time::Instant::now();
         for _ in 0..a.steps {
             sim.step()?;
         }
         let wall = t0.elapsed().as_secs_f64();
+        let profile = sim.take_profile();
         let n = sim.system().len() as f64;
-        Ok((
-            sim.system().len(),
+        Ok(Measured {
+            np: sim.system().len(),
             wall,
-            sim.last().interacting as f64 / n,
-            screened as f64 / n,
-            sim.neighbor_list().pairs() as f64 / n,
-            sim.neighbor_list().builds - builds0,
-        ))
+            setup_s,
+            build_s,
+            evaluated: sim.last().interacting as f64 / n,
+            screened: screened as f64 / n,
+            listed: sim.neighbor_list().pairs() as f64 / n,
+            builds: sim.neighbor_list().builds - builds0,
+            memory: memory(),
+            profile,
+        })
     })?;
+    let Measured { np, wall, setup_s, build_s, evaluated, screened, listed, builds, memory, profile } = m;
     let rate = (np as f64 * a.steps as f64) / wall;
+    let per_step_us = |t: f64| 1e6 * t / a.steps as f64;
+    let phases = profile.map(|p| {
+        serde_json::json!({
+            "integrate_us": per_step_us(p.integrate),
+            "box_us": per_step_us(p.box_control),
+            "neighbor_us": per_step_us(p.neighbor),
+            "sites_us": per_step_us(p.forces.sites),
+            "pairs_us": per_step_us(p.forces.pairs),
+            "gather_us": per_step_us(p.forces.gather),
+            "forces_other_us": per_step_us(p.forces_other),
+            "check_us": per_step_us(p.check),
+            "rebuilds": p.rebuilds,
+        })
+    });
     if a.json {
         println!(
             "{}",
@@ -117,17 +169,54 @@ fn measure(
                 "steps": a.steps,
                 "wall_s": wall,
                 "particle_steps_per_s": rate,
+                "ns_per_particle_step": 1e9 / rate,
                 "pairs_per_particle": evaluated,
                 "screened_pairs_per_particle": screened,
                 "listed_pairs_per_particle": listed,
                 "neighbor_builds": builds,
+                "neighbor_build_s": build_s,
+                "setup_s": setup_s,
+                "rss_bytes": memory.map(|m| m.0),
+                "peak_rss_bytes": memory.map(|m| m.1),
+                "phases_per_step": phases,
             })
         );
     } else {
         println!(
-            "{name:<20} N={np:>6}  threads={threads}  steps={}  wall={wall:.3} s  {rate:.3e} particle-steps/s  pairs/particle: {evaluated:.2} interacting, {screened:.2} in centre cut-off, {listed:.2} listed; {builds} rebuilds",
-            a.steps
+            "{name:<20} N={np:>7}  threads={threads}  steps={}  wall={wall:.3} s  {rate:.3e} particle-steps/s  pairs/particle: {evaluated:.2} interacting, {screened:.2} in centre cut-off, {listed:.2} listed; {builds} rebuilds; one build {:.2} ms{}",
+            a.steps,
+            1e3 * build_s,
+            memory.map(|m| format!("; memory {:.1} MiB (peak {:.1} MiB)", m.0 as f64 / 1048576.0, m.1 as f64 / 1048576.0)).unwrap_or_default()
         );
+        if let Some(p) = profile {
+            let total = p.total();
+            let share = |t: f64| if total > 0.0 { 100.0 * t / total } else { 0.0 };
+            println!(
+                "  per step (µs, %): integrate {:.1} ({:.0}), box {:.1} ({:.0}), neighbour {:.1} ({:.0}, {} rebuilds), sites {:.1} ({:.0}), pair loop {:.1} ({:.0}), gather {:.1} ({:.0}), rest of forces {:.1} ({:.0}), checks {:.1} ({:.0})",
+                per_step_us(p.integrate), share(p.integrate),
+                per_step_us(p.box_control), share(p.box_control),
+                per_step_us(p.neighbor), share(p.neighbor), p.rebuilds,
+                per_step_us(p.forces.sites), share(p.forces.sites),
+                per_step_us(p.forces.pairs), share(p.forces.pairs),
+                per_step_us(p.forces.gather), share(p.forces.gather),
+                per_step_us(p.forces_other), share(p.forces_other),
+                per_step_us(p.check), share(p.check),
+            );
+        }
     }
     Ok(())
+}
+
+/// What one measured case left.
+struct Measured {
+    np: usize,
+    wall: f64,
+    setup_s: f64,
+    build_s: f64,
+    evaluated: f64,
+    screened: f64,
+    listed: f64,
+    builds: u64,
+    memory: Option<(u64, u64)>,
+    profile: Option<claymd::protocol::StepProfile>,
 }

@@ -121,3 +121,33 @@ pub fn clay_dense(cols: usize, per_col: usize, temperature: f64, overrides: &[St
     sim.setup()?;
     Ok(sim)
 }
+
+/// The column layout of the dense clay benchmark closest to `n` platelets: `cols × cols`
+/// columns of `per_col` (42 per column as in the 10,752 case; at least 3 × 3 columns and
+/// 20 per column, so that every box length exceeds twice the list cut-off).
+pub fn clay_layout(n: usize) -> (usize, usize) {
+    let cols = ((n as f64 / 42.0).sqrt().round() as usize).max(3);
+    let per_col = ((n as f64 / (cols * cols) as f64).round() as usize).max(20);
+    (cols, per_col)
+}
+
+/// The Gay-Berne lattice edge closest to `n` particles (N = side³, at least 3).
+pub fn gb_side(n: usize) -> usize {
+    ((n as f64).cbrt().round() as usize).max(3)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layouts_match_the_documented_cases() {
+        assert_eq!(clay_layout(288), (3, 32));
+        assert_eq!(clay_layout(1000), (5, 40));
+        assert_eq!(clay_layout(10_648), (16, 42));
+        assert_eq!(clay_layout(1_000_000), (154, 42));
+        assert_eq!(gb_side(1000), 10);
+        assert_eq!(gb_side(10_648), 22);
+        assert_eq!(gb_side(1_000_000), 100);
+    }
+}

@@ -20,3 +20,9 @@ pub mod system;
 pub mod units;
 
 pub use error::{Error, Result};
+
+/// The smallest number of particles a parallel per-particle pass gives one task: a pass over
+/// fewer runs on the calling thread. Small samples (a few hundred platelets) then pay no
+/// fork–join and wake-up per pass, while 10⁴ platelets still make about 20 tasks. Results do
+/// not depend on it (each particle's update is independent; sums are chunked in fixed order).
+pub(crate) const PARTICLES_PER_TASK: usize = 128;

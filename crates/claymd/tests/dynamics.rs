@@ -103,6 +103,40 @@ fn results_are_bitwise_identical_for_any_thread_count() {
     assert!(a == b && b == c, "trajectories differ between 1, 2 and 3 threads");
 }
 
+/// 288 platelets of the dense clay benchmark with friction (μ = 0.5, h_f = 200 nm) on a
+/// pool of `threads`: the state and the contact ledger after `steps` steps.
+fn clay_with_threads(threads: usize, steps: usize, profile: bool) -> (claymd::system::System, claymd::protocol::Ledger) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let set = ["friction.mu=0.5".to_string(), "friction.h_f=0.2".to_string()];
+        let mut sim = claymd::bench::clay_dense(3, 32, 300.0, &set).unwrap();
+        if profile {
+            sim.enable_profile();
+        }
+        for _ in 0..steps {
+            sim.step().unwrap();
+        }
+        if profile {
+            let p = sim.take_profile().unwrap();
+            assert_eq!(p.steps, steps as u64);
+            assert!(p.forces.pairs > 0.0 && p.integrate > 0.0 && p.neighbor > 0.0, "{p:?}");
+            assert!(p.forces_other >= 0.0 && p.total() > p.forces.pairs, "{p:?}");
+        }
+        (sim.system().clone(), sim.ledger())
+    })
+}
+
+#[test]
+fn clay_with_friction_is_bitwise_identical_for_any_thread_count_and_with_profiling() {
+    // 288 platelets: the per-particle passes split into tasks of ≥ 128, the pair loop into
+    // blocks of 64 rows, so 2 and 3 threads take different schedules
+    let a = clay_with_threads(1, 200, false);
+    assert!(a.1.w_friction > 0.0, "no friction work: the test would not see the springs");
+    let b = clay_with_threads(2, 200, true);
+    let c = clay_with_threads(3, 200, false);
+    assert!(a == b && b == c, "clay trajectories differ between 1, 2 and 3 threads (or with the profiler on)");
+}
+
 fn temp_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("claymd-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);

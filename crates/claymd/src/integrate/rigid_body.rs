@@ -34,6 +34,7 @@ pub fn initial_integrate(sys: &mut System, dt: f64, rotation: Rotation) {
         .zip(p.angmom.par_iter_mut())
         .zip(p.f.par_iter().zip(p.torque.par_iter()))
         .zip(p.kind.par_iter())
+        .with_min_len(crate::PARTICLES_PER_TASK)
         .for_each(|(((((x, v), q), l), (f, t)), &k)| {
             let s = &species[k as usize];
             *v += (0.5 * dt / s.mass) * *f;
@@ -54,13 +55,16 @@ pub fn initial_integrate(sys: &mut System, dt: f64, rotation: Rotation) {
 pub fn final_integrate(sys: &mut System, dt: f64) {
     let species = &sys.species;
     let p = &mut sys.particles;
-    p.v.par_iter_mut().zip(p.angmom.par_iter_mut()).zip(p.f.par_iter().zip(p.torque.par_iter())).zip(p.kind.par_iter()).for_each(
-        |(((v, l), (f, t)), &k)| {
+    p.v.par_iter_mut()
+        .zip(p.angmom.par_iter_mut())
+        .zip(p.f.par_iter().zip(p.torque.par_iter()))
+        .zip(p.kind.par_iter())
+        .with_min_len(crate::PARTICLES_PER_TASK)
+        .for_each(|(((v, l), (f, t)), &k)| {
             let s = &species[k as usize];
             *v += (0.5 * dt / s.mass) * *f;
             *l += (0.5 * dt) * *t;
-        },
-    );
+        });
 }
 
 /// LAMMPS `MathExtra::richardson` with dtq = Δt/2: full and two half updates of

@@ -123,9 +123,29 @@ pub struct ForceWork<S> {
     pub sites: Vec<S>,
     slots: Vec<Slot>,
     own: Vec<(DVec3, DVec3)>,
+    /// wall time of the loop's three phases when profiling is on (see [`ForcePhases`])
+    pub phases: Option<ForcePhases>,
 }
 
-const GRAIN: usize = 64;
+/// Wall time spent in the three phases of the force loop (seconds, summed over evaluations):
+/// the per-particle sites, the pair loop (screening, evaluation, friction) and the gather of
+/// the partners' halves.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ForcePhases {
+    /// per-particle sites (rotated shape matrices)
+    pub sites: f64,
+    /// the pair loop over the half list, with friction
+    pub pairs: f64,
+    /// the gather of each particle's second-member terms
+    pub gather: f64,
+}
+
+/// Rows per leaf of the pair loop's split: n/32 within [8, 64], so that a small sample still
+/// makes ≥ 32 leaves to balance over the threads. It depends on n only, never on the thread
+/// count: the tree of partial sums, hence every total, is the same on any pool.
+fn grain(n: usize) -> usize {
+    (n / 32).clamp(8, 64)
+}
 
 struct Ctx<'a, I: PairInteraction> {
     inter: &'a I,
@@ -212,7 +232,7 @@ fn first_pass<I: PairInteraction>(
     hist: &mut [Spring],
     rows: &mut [u32],
 ) -> PairSums {
-    if hi - lo > GRAIN {
+    if hi - lo > grain(c.sys.len()) {
         let mid = lo + (hi - lo) / 2;
         let split = (c.nl.start[mid] - c.nl.start[lo]) as usize;
         let (sa, sb) = slots.split_at_mut(split);
@@ -293,11 +313,17 @@ pub fn compute_forces<I: PairInteraction>(
     friction: Option<(&friction::FrictionStep<'_>, &mut ContactHistory)>,
 ) -> PairSums {
     let n = sys.len();
+    let clock = work.phases.map(|_| std::time::Instant::now());
     {
         let p = &sys.particles;
         work.sites.resize(n, I::Site::default());
-        work.sites.par_iter_mut().zip(p.kind.par_iter().zip(p.q.par_iter())).for_each(|(s, (&k, &q))| *s = inter.site(k, q));
+        work.sites
+            .par_iter_mut()
+            .zip(p.kind.par_iter().zip(p.q.par_iter()))
+            .with_min_len(crate::PARTICLES_PER_TASK)
+            .for_each(|(s, (&k, &q))| *s = inter.site(k, q));
     }
+    let t_sites = clock.map(|c| c.elapsed().as_secs_f64());
     work.slots.resize(nl.pairs(), Slot::default());
     work.own.resize(n, (DVec3::ZERO, DVec3::ZERO));
     let sums = {
@@ -317,10 +343,11 @@ pub fn compute_forces<I: PairInteraction>(
             first_pass(&c, 0, n, &mut work.slots, &mut work.own, hist, rows)
         }
     };
+    let t_pairs = clock.map(|c| c.elapsed().as_secs_f64());
     let slots = &work.slots;
     let own = &work.own;
     let p = &mut sys.particles;
-    p.f.par_iter_mut().zip(p.torque.par_iter_mut()).enumerate().for_each(|(j, (f, t))| {
+    p.f.par_iter_mut().zip(p.torque.par_iter_mut()).enumerate().with_min_len(crate::PARTICLES_PER_TASK).for_each(|(j, (f, t))| {
         let mut fj = DVec3::ZERO;
         let mut tj = DVec3::ZERO;
         for &k in &nl.as_second[nl.second_start[j] as usize..nl.second_start[j + 1] as usize] {
@@ -331,5 +358,10 @@ pub fn compute_forces<I: PairInteraction>(
         *f = fj + own[j].0;
         *t = tj + own[j].1;
     });
+    if let (Some(ph), Some(c), Some(ts), Some(tp)) = (&mut work.phases, clock, t_sites, t_pairs) {
+        ph.sites += ts;
+        ph.pairs += tp - ts;
+        ph.gather += c.elapsed().as_secs_f64() - tp;
+    }
     sums
 }

@@ -3,7 +3,7 @@
 
 use super::clay::{Clay, ClaySite, DomainPair};
 use super::gay_berne::{GayBerne, GbSite};
-use super::{compute_forces, friction::FrictionStep, ForceWork, PairSums};
+use super::{compute_forces, friction::FrictionStep, ForcePhases, ForceWork, PairSums};
 use crate::neighbor::NeighborList;
 use crate::system::{ContactHistory, Species, System};
 
@@ -60,6 +60,14 @@ impl Model {
         match self {
             Model::GayBerne { .. } => 0.02,
             Model::Clay { pot, .. } => pot.params().h_assoc,
+        }
+    }
+
+    /// The force loop's phase timer: `Some` (from zero) to start profiling, `None` to stop.
+    pub fn force_phases_mut(&mut self) -> &mut Option<ForcePhases> {
+        match self {
+            Model::GayBerne { work, .. } => &mut work.phases,
+            Model::Clay { work, .. } => &mut work.phases,
         }
     }
 

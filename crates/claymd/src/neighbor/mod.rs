@@ -100,28 +100,6 @@ impl NeighborList {
         nl
     }
 
-    /// The largest rim displacement 2 a_k sin(θ_k/2) of a body since the last build, θ_k the
-    /// angle between its orientation now and then (0 without saved orientations).
-    fn max_rim_turn(&self, sys: &System) -> f64 {
-        let q0 = &self.reference.q;
-        if q0.len() != sys.len() {
-            return 0.0;
-        }
-        let p = &sys.particles;
-        (0..sys.len())
-            .into_par_iter()
-            .with_min_len(1024)
-            .map(|k| {
-                let (a, b) = (q0[k], p.q[k]);
-                // vector part of a* b: sin(θ/2) times the axis, over |a||b|
-                let (va, vb) = (DVec3::new(a.x, a.y, a.z), DVec3::new(b.x, b.y, b.z));
-                let v = a.w * vb - b.w * va - va.cross(vb);
-                let s = v.length() / (a.norm_sq() * b.norm_sq()).sqrt();
-                2.0 * sys.species[p.kind[k] as usize].radii.max_element() * s
-            })
-            .reduce(|| 0.0, f64::max)
-    }
-
     /// Number of pairs in the list.
     pub fn pairs(&self) -> usize {
         self.partner.len()
@@ -147,30 +125,38 @@ impl NeighborList {
     /// box deformation; with a gap filter also when some body's rim has turned by more than
     /// skin/2 (2 a sin(θ/2) > skin/2). Conservative for any motion and any box change.
     pub fn needs_rebuild(&self, sys: &System) -> bool {
-        if self.gap_filter.is_some() && (self.reference.q.len() != sys.len() || 2.0 * self.max_rim_turn(sys) > self.skin) {
-            return true;
-        }
         let rf = &self.reference;
-        if rf.x.len() != sys.len() {
+        let turns = self.gap_filter.is_some();
+        if rf.x.len() != sys.len() || (turns && rf.q.len() != sys.len()) {
             return true;
         }
         let len = sys.domain.len;
         let strain = ((len - rf.len) / rf.len).abs().max_element();
         let scale = len / rf.len;
+        // reference positions mapped affinely into the current box, which deforms about its
+        // centre (the centre stays fixed)
         let centre = sys.domain.lo + 0.5 * len;
-        // reference positions mapped affinely into the current box
-        let ref_centre = centre; // the box deforms about its centre, which stays fixed
-        let max_d2 = sys
-            .particles
-            .x
-            .par_iter()
-            .zip(rf.x.par_iter())
-            .map(|(x, x0)| {
-                let mapped = ref_centre + (*x0 - ref_centre) * scale;
-                sys.domain.minimum_image(*x - mapped).length_squared()
+        let p = &sys.particles;
+        // one pass: the largest squared displacement and the largest rim displacement
+        // 2 a_k sin(θ_k/2), θ_k the angle between the orientation now and at the build
+        let (max_d2, max_turn) = (0..sys.len())
+            .into_par_iter()
+            .with_min_len(crate::PARTICLES_PER_TASK)
+            .map(|k| {
+                let mapped = centre + (rf.x[k] - centre) * scale;
+                let d2 = sys.domain.minimum_image(p.x[k] - mapped).length_squared();
+                if !turns {
+                    return (d2, 0.0);
+                }
+                let (a, b) = (rf.q[k], p.q[k]);
+                // vector part of a* b: sin(θ/2) times the axis, over |a||b|
+                let (va, vb) = (DVec3::new(a.x, a.y, a.z), DVec3::new(b.x, b.y, b.z));
+                let v = a.w * vb - b.w * va - va.cross(vb);
+                let s = v.length() / (a.norm_sq() * b.norm_sq()).sqrt();
+                (d2, 2.0 * sys.species[p.kind[k] as usize].radii.max_element() * s)
             })
-            .reduce(|| 0.0, f64::max);
-        2.0 * max_d2.sqrt() + self.r_list * strain > self.skin
+            .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+        2.0 * max_turn > self.skin || 2.0 * max_d2.sqrt() + self.r_list * strain > self.skin
     }
 
     /// Wrap positions into the box and rebuild the list from scratch.

@@ -76,7 +76,49 @@ pub struct Simulation {
     moved: Vec<(DVec3, DVec3)>,
     omega_scratch: Vec<DVec3>,
     trace: Option<(usize, std::sync::Mutex<Option<TraceRecord>>)>,
+    /// the phase timer when profiling is on, with the instant of its last lap
+    profile: Option<(StepProfile, std::time::Instant)>,
 }
+
+/// Where the wall time of steps (or FIRE iterations) went, phase by phase (seconds, summed
+/// since profiling was switched on with [`Simulation::enable_profile`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepProfile {
+    /// steps and FIRE iterations timed
+    pub steps: u64,
+    /// initial and final integration (FIRE: its power, mixing and moves, the ledger's sums)
+    pub integrate: f64,
+    /// stress servo and the affine remap of the box
+    pub box_control: f64,
+    /// the neighbour list's rebuild check and its rebuilds
+    pub neighbor: f64,
+    /// rebuilds among them
+    pub rebuilds: u64,
+    /// the force loop, phase by phase
+    pub forces: crate::interaction::ForcePhases,
+    /// the rest of the force evaluation: friction kinematics, unbalanced-force sums, damping,
+    /// prescribed motion
+    pub forces_other: f64,
+    /// the blow-up check, and whatever the caller does between steps (a driver's criteria)
+    pub check: f64,
+}
+
+impl StepProfile {
+    /// Total time over the phases (s).
+    pub fn total(&self) -> f64 {
+        self.integrate
+            + self.box_control
+            + self.neighbor
+            + self.forces.sites
+            + self.forces.pairs
+            + self.forces.gather
+            + self.forces_other
+            + self.check
+    }
+}
+
+/// A bucket of [`StepProfile`].
+type Bucket = fn(&mut StepProfile) -> &mut f64;
 
 impl Simulation {
     /// A simulation of `system` as `plan` says (no forces computed yet: call [`setup`](Self::setup)).
@@ -108,7 +150,55 @@ impl Simulation {
             moved: Vec::new(),
             omega_scratch: Vec::new(),
             trace: plan.output.trace.as_ref().map(|t| (t.particle, std::sync::Mutex::new(None))),
+            profile: None,
         }
+    }
+
+    /// Start timing the phases of every step and FIRE iteration from now (a few clock reads
+    /// per step; off by default).
+    pub fn enable_profile(&mut self) {
+        self.profile = Some((StepProfile::default(), std::time::Instant::now()));
+        *self.model.force_phases_mut() = Some(Default::default());
+    }
+
+    /// The phase times since [`enable_profile`](Self::enable_profile), and stop timing.
+    pub fn take_profile(&mut self) -> Option<StepProfile> {
+        let (mut p, _) = self.profile.take()?;
+        if let Some(f) = self.model.force_phases_mut().take() {
+            p.forces_other -= f.sites + f.pairs + f.gather;
+            p.forces = f;
+        }
+        Some(p)
+    }
+
+    /// Book the time since the last lap into `bucket` (no-op unless profiling).
+    #[inline]
+    fn lap(&mut self, bucket: Bucket) {
+        if let Some((p, t)) = &mut self.profile {
+            let now = std::time::Instant::now();
+            *bucket(p) += (now - *t).as_secs_f64();
+            *t = now;
+        }
+    }
+
+    /// Count a timed step, its time so far going to `bucket`.
+    fn lap_step(&mut self, bucket: Bucket) {
+        self.lap(bucket);
+        if let Some((p, _)) = &mut self.profile {
+            p.steps += 1;
+        }
+    }
+
+    /// Check the list and rebuild it if needed, timed as the neighbour phase.
+    fn update_list(&mut self) -> Result<()> {
+        if self.nl.needs_rebuild(&self.system) {
+            self.rebuild_now()?;
+            if let Some((p, _)) = &mut self.profile {
+                p.rebuilds += 1;
+            }
+        }
+        self.lap(|p| &mut p.neighbor);
+        Ok(())
     }
 
     /// A simulation continuing from saved state: the list is restored (no rebuild), the
@@ -224,7 +314,11 @@ impl Simulation {
             Some(fr) => {
                 let sys = &self.system;
                 self.kinematics.resize(sys.len(), (DVec3::ZERO, DVec3::ZERO));
-                self.kinematics.par_iter_mut().enumerate().with_min_len(2048).for_each(|(k, w)| *w = (sys.particles.v[k], sys.omega(k)));
+                self.kinematics
+                    .par_iter_mut()
+                    .enumerate()
+                    .with_min_len(crate::PARTICLES_PER_TASK)
+                    .for_each(|(k, w)| *w = (sys.particles.v[k], sys.omega(k)));
                 if let Some((_, rec)) = &self.trace {
                     *rec.lock().expect("trace lock") = None;
                 }
@@ -348,16 +442,19 @@ impl Simulation {
 
     /// Advance one step.
     pub fn step(&mut self) -> Result<()> {
+        self.lap(|p| &mut p.check);
         self.system.step += 1;
         self.system.time = self.system.step as f64 * self.dt;
         initial_integrate(&mut self.system, self.dt, self.rotation);
+        self.lap(|p| &mut p.integrate);
         self.box_step()?;
-        if self.nl.needs_rebuild(&self.system) {
-            self.rebuild_now()?;
-        }
+        self.lap(|p| &mut p.box_control);
+        self.update_list()?;
         self.forces();
+        self.lap(|p| &mut p.forces_other);
         final_integrate(&mut self.system, self.dt);
         self.motion_velocities();
+        self.lap_step(|p| &mut p.integrate);
         self.check_state()
     }
 
@@ -429,7 +526,7 @@ impl Simulation {
         let p = &self.system.particles;
         let limit = 0.25 * self.system.domain.len.min_element();
         let dt = self.dt;
-        let bad = (0..p.len()).into_par_iter().with_min_len(1024).find_first(|&k| {
+        let bad = (0..p.len()).into_par_iter().with_min_len(crate::PARTICLES_PER_TASK).find_first(|&k| {
             !(p.x[k].is_finite()
                 && p.v[k].is_finite()
                 && p.f[k].is_finite()

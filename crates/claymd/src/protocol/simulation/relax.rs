@@ -165,6 +165,7 @@ impl Simulation {
     /// new forces (friction springs moved by the actual displacements). The energy the
     /// iteration removes is booked as damping.
     fn fire_iteration(&mut self, st: &mut FireState, a_rim: f64) -> Result<FireIteration> {
+        self.lap(|p| &mut p.check);
         let n = self.system.len();
         let e0 = self.ledger_energy();
         let params = st.params;
@@ -233,14 +234,15 @@ impl Simulation {
             m.0 += dx;
             m.1 += dw;
         }
-        if self.nl.needs_rebuild(&self.system) {
-            self.rebuild_now()?;
-        }
+        self.lap(|p| &mut p.integrate);
+        self.update_list()?;
         self.relax_forces(&moved, h);
+        self.lap(|p| &mut p.forces_other);
         self.moved = moved;
         self.omega_scratch = omega;
         let (force_ratio, torque_ratio) = self.ratios_with_rim(a_rim);
         self.ledger.w_damping += e0 - self.ledger_energy();
+        self.lap_step(|p| &mut p.integrate);
         self.check_state()?;
         Ok(FireIteration { stuck: false, force_ratio, torque_ratio })
     }
