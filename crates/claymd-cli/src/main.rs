@@ -186,6 +186,9 @@ fn drive(mut d: Driver, flag: Arc<AtomicBool>, dir: &Path, quiet: bool, watch: b
             summary.wall_s,
             summary.steps_done as f64 / summary.wall_s.max(1e-9)
         );
+        if let Some(p) = summary.profile.filter(|p| p.steps > 0) {
+            eprintln!("{}", phase_line(&p));
+        }
         eprintln!("outputs in {}: thermo.csv, dump.lammpstrj, checkpoint.bin, run.toml, provenance.toml", dir.display());
     }
     if summary.reason == StopReason::Completed && dir.join("curves.csv").exists() {
@@ -346,4 +349,23 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The loop's time per phase, as LAMMPS prints its timing breakdown at the end of a run.
+fn phase_line(p: &claymd::protocol::StepProfile) -> String {
+    let total = p.total().max(1e-12);
+    let part = |name: &str, t: f64| format!("{name} {:.1} s ({:.0} %)", t, 100.0 * t / total);
+    format!(
+        "time per phase: {}, {}, {} ({} rebuilds), {}, {}, {}, {}, {}; {:.0} µs per step",
+        part("integrate", p.integrate),
+        part("box", p.box_control),
+        part("neighbour list", p.neighbor),
+        p.rebuilds,
+        part("sites", p.forces.sites),
+        part("pair loop", p.forces.pairs),
+        part("gather", p.forces.gather),
+        part("rest of forces", p.forces_other),
+        part("between steps (checks, criteria, increments, output)", p.check),
+        1e6 * total / p.steps as f64
+    )
 }

@@ -73,6 +73,9 @@ pub struct RunSummary {
     pub last: Thermo,
     /// for [`StopReason::BudgetSpent`]: the target, its criteria and how to continue
     pub message: Option<String>,
+    /// where the loop's time went, phase by phase (its `check` holds everything between
+    /// steps: the blow-up check, the criteria, strain increments and the output)
+    pub profile: Option<super::StepProfile>,
 }
 
 /// What a step did to the stage schedule.
@@ -406,6 +409,7 @@ impl Driver {
     /// Step until the run is done or an interrupt. `progress(step, total)` is called as it goes.
     pub fn run(&mut self, interrupt: &AtomicBool, progress: &mut dyn FnMut(u64, u64)) -> Result<RunSummary> {
         let t0 = std::time::Instant::now();
+        self.sim.enable_profile();
         let first = self.sim.system().step;
         let out = self.plan.output.clone();
         let mut reason = StopReason::Completed;
@@ -434,6 +438,7 @@ impl Driver {
                         wall_s: t0.elapsed().as_secs_f64(),
                         last: self.sim.thermo(),
                         message,
+                        profile: self.sim.take_profile(),
                     });
                 }
             }
@@ -487,6 +492,7 @@ impl Driver {
             wall_s: t0.elapsed().as_secs_f64(),
             last: self.sim.thermo(),
             message,
+            profile: self.sim.take_profile(),
         })
     }
 }
