@@ -160,7 +160,7 @@ fn measure(
         })
     });
     if a.json {
-        println!(
+        out(format!(
             "{}",
             serde_json::json!({
                 "name": name,
@@ -180,18 +180,18 @@ fn measure(
                 "peak_rss_bytes": memory.map(|m| m.1),
                 "phases_per_step": phases,
             })
-        );
+        ));
     } else {
-        println!(
+        out(format!(
             "{name:<20} N={np:>7}  threads={threads}  steps={}  wall={wall:.3} s  {rate:.3e} particle-steps/s  pairs/particle: {evaluated:.2} interacting, {screened:.2} in centre cut-off, {listed:.2} listed; {builds} rebuilds; one build {:.2} ms{}",
             a.steps,
             1e3 * build_s,
             memory.map(|m| format!("; memory {:.1} MiB (peak {:.1} MiB)", m.0 as f64 / 1048576.0, m.1 as f64 / 1048576.0)).unwrap_or_default()
-        );
+        ));
         if let Some(p) = profile {
             let total = p.total();
             let share = |t: f64| if total > 0.0 { 100.0 * t / total } else { 0.0 };
-            println!(
+            out(format!(
                 "  per step (µs, %): integrate {:.1} ({:.0}), box {:.1} ({:.0}), neighbour {:.1} ({:.0}, {} rebuilds), sites {:.1} ({:.0}), pair loop {:.1} ({:.0}), gather {:.1} ({:.0}), rest of forces {:.1} ({:.0}), checks {:.1} ({:.0})",
                 per_step_us(p.integrate), share(p.integrate),
                 per_step_us(p.box_control), share(p.box_control),
@@ -201,10 +201,23 @@ fn measure(
                 per_step_us(p.forces.gather), share(p.forces.gather),
                 per_step_us(p.forces_other), share(p.forces_other),
                 per_step_us(p.check), share(p.check),
-            );
+            ));
         }
     }
     Ok(())
+}
+
+/// Print one line of results. A reader that closed the pipe (`claymd bench --json | head -1`)
+/// ends the benchmark quietly, as SIGPIPE would end a C program, instead of a panic.
+fn out(line: String) {
+    use std::io::Write;
+    if let Err(e) = writeln!(std::io::stdout().lock(), "{line}") {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing the results to stdout: {e}");
+        std::process::exit(1);
+    }
 }
 
 /// What one measured case left.
