@@ -263,7 +263,7 @@ pub struct IntegratorConfig {
     /// time step (µs)
     #[serde(default = "default_timestep")]
     pub timestep: f64,
-    /// `no-squish` (default) or `richardson`
+    /// `no-squish` (default), `richardson` or `symmetric-top`
     #[serde(default)]
     pub rotation: Rotation,
 }

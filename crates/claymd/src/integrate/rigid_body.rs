@@ -7,6 +7,13 @@
 //!   reversible; free rotation split as R3(Δt/2) R2(Δt/2) R1(Δt) R2(Δt/2) R3(Δt/2) on the
 //!   conjugate quaternion momentum p = 2 S(q)(0, L_body), as LAMMPS `fix rigid/nve`.
 //! * Richardson iteration of LAMMPS `fix nve/asphere` (for trajectory parity with LAMMPS).
+//! * Exact free rotation of a symmetric top (a body of revolution, two equal moments, as every
+//!   clay platelet is): the body turns about the fixed lab L at |L|/I⊥ and about its own
+//!   symmetry axis u at (1/I∥ − 1/I⊥)(L·u), so q(t) = exp(½ t|L|/I⊥ L̂) ⊗ q ⊗ exp(½ t(1/I∥ −
+//!   1/I⊥)(L·u) ê_u). As the drift of the kick–drift–kick splitting it is symplectic and time
+//!   reversible (Dullweber, Leimkuhler & McLachlan, J. Chem. Phys. 107, 5840 (1997)), with no
+//!   splitting error in the free rotation, and it takes two sin/cos instead of NO_SQUISH's
+//!   five. Bodies without two equal moments fall back to NO_SQUISH.
 
 use crate::math::{DVec3, Quat};
 use crate::system::{omega_from, System};
@@ -22,6 +29,8 @@ pub enum Rotation {
     NoSquish,
     /// Richardson iteration as LAMMPS `fix nve/asphere`
     Richardson,
+    /// exact free rotation of a body of revolution (NO_SQUISH for other bodies)
+    SymmetricTop,
 }
 
 /// First half of the step: v += Δt/(2m) F; x += Δt v; L += Δt/2 τ; q advanced by Δt.
@@ -47,6 +56,11 @@ pub fn initial_integrate(sys: &mut System, dt: f64, rotation: Rotation) {
             match rotation {
                 Rotation::Richardson => richardson(q, *l, s.inertia, 0.5 * dt),
                 Rotation::NoSquish => no_squish(q, *l, s.inertia, dt),
+                Rotation::SymmetricTop => {
+                    if !symmetric_top(q, *l, s.inertia, dt) {
+                        no_squish(q, *l, s.inertia, dt)
+                    }
+                }
             }
         });
 }
@@ -101,6 +115,36 @@ fn no_squish(q: &mut Quat, l: DVec3, inertia: DVec3, dt: f64) {
     *q = Quat::from_array(qq).normalize();
 }
 
+/// Exact free rotation over Δt of a body with two equal principal moments I⊥ (its symmetry
+/// axis the third body axis, moment I∥) and lab angular momentum L ≠ 0; false (q untouched)
+/// for a body without two equal moments.
+fn symmetric_top(q: &mut Quat, l: DVec3, inertia: DVec3, dt: f64) -> bool {
+    let axis = if inertia.x == inertia.y {
+        2
+    } else if inertia.y == inertia.z {
+        0
+    } else if inertia.x == inertia.z {
+        1
+    } else {
+        return false;
+    };
+    let (i_perp, i_par) = (inertia[(axis + 1) % 3], inertia[axis]);
+    let m = q.to_mat();
+    let u = [m.x_axis, m.y_axis, m.z_axis][axis];
+    // precession of the whole body about L (lab frame)
+    let lmag = l.length();
+    let (sa, ca) = (0.5 * dt * lmag / i_perp).sin_cos();
+    let a = (sa / lmag) * l;
+    let precess = Quat::new(ca, a.x, a.y, a.z);
+    // spin about the body's own symmetry axis (body frame)
+    let (sb, cb) = (0.5 * dt * (1.0 / i_par - 1.0 / i_perp) * l.dot(u)).sin_cos();
+    let mut b = [0.0; 3];
+    b[axis] = sb;
+    let spin = Quat::new(cb, b[0], b[1], b[2]);
+    *q = (precess * *q * spin).normalize();
+    true
+}
+
 /// One NO_SQUISH sub-rotation R_k(δ) about body axis k (LAMMPS `no_squish_rotate`).
 #[inline]
 fn ns_rotate(k: usize, p: &mut [f64; 4], q: &mut [f64; 4], inertia: DVec3, dt: f64) {
@@ -153,9 +197,60 @@ mod tests {
         (emax[0], emax[1], (sys.particles.angmom[0] - l0).length() / l0.length())
     }
 
+    /// A torque-free oblate platelet (radii 1, 1, 0.1) after `steps` steps of `dt`: its
+    /// orientation and the largest relative kinetic-energy error on the way.
+    fn platelet(rotation: Rotation, dt: f64, steps: usize) -> (Quat, f64) {
+        let mut p = Particles::default();
+        p.push(1, 0, DVec3::ZERO, Quat::new(0.9, 0.1, -0.3, 0.2).normalize());
+        p.angmom[0] = DVec3::new(0.03, -0.02, 0.05);
+        let mut sys = System {
+            particles: p,
+            species: vec![Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)],
+            domain: Domain::new(DVec3::splat(-10.0), DVec3::splat(10.0)),
+            step: 0,
+            time: 0.0,
+        };
+        let ke = |s: &System| 0.5 * s.particles.angmom[0].dot(s.omega(0));
+        let e0 = ke(&sys);
+        let mut emax = 0.0f64;
+        for _ in 0..steps {
+            initial_integrate(&mut sys, dt, rotation);
+            final_integrate(&mut sys, dt);
+            emax = emax.max((ke(&sys) - e0).abs() / e0);
+        }
+        (sys.particles.q[0], emax)
+    }
+
+    /// The angle (rad) between two orientations, from the relative rotation a* ⊗ b (accurate
+    /// down to round-off, unlike the arccosine of their dot product).
+    fn angle(a: Quat, b: Quat) -> f64 {
+        let rel = Quat::new(a.w, -a.x, -a.y, -a.z) * b;
+        2.0 * (rel.x * rel.x + rel.y * rel.y + rel.z * rel.z).sqrt().atan2(rel.w.abs())
+    }
+
+    #[test]
+    fn symmetric_top_rotation_is_the_exact_free_rotation_of_a_platelet() {
+        // the platelet turns by ≈ 0.6 rad about L over the run; with exact sub-flows the
+        // energy is conserved to round-off and a coarse step lands where a fine one does
+        let (coarse, e_coarse) = platelet(Rotation::SymmetricTop, 2e-3, 500);
+        let (fine, e_fine) = platelet(Rotation::SymmetricTop, 1e-4, 10_000);
+        assert!(e_coarse < 1e-12 && e_fine < 1e-12, "energy error {e_coarse:e} / {e_fine:e}");
+        assert!(angle(coarse, fine) < 1e-10, "coarse and fine steps disagree by {} rad", angle(coarse, fine));
+        // and it is the same motion as NO_SQUISH's, whose splitting error falls as Δt²
+        let (ns1, _) = platelet(Rotation::NoSquish, 2e-3, 500);
+        let (ns2, _) = platelet(Rotation::NoSquish, 1e-3, 1000);
+        let (d1, d2) = (angle(ns1, fine), angle(ns2, fine));
+        assert!(d1 > 1e-9 && d1 < 1e-3, "NO_SQUISH off by {d1} rad, {d2} rad with Δt/2");
+        assert!((3.0..5.0).contains(&(d1 / d2)), "NO_SQUISH error ratio for Δt/2 is {} (expect ≈ 4)", d1 / d2);
+        // a body without two equal moments takes the NO_SQUISH step instead
+        let mut q = Quat::IDENTITY;
+        assert!(!symmetric_top(&mut q, DVec3::X, DVec3::new(1.0, 2.0, 3.0), 0.1));
+        assert_eq!(q, Quat::IDENTITY);
+    }
+
     #[test]
     fn torque_free_asymmetric_top_conserves_energy_and_angular_momentum() {
-        for rot in [Rotation::NoSquish, Rotation::Richardson] {
+        for rot in [Rotation::NoSquish, Rotation::Richardson, Rotation::SymmetricTop] {
             let (e1, e2, dl) = top(rot, 1e-3, 40_000);
             // without torque the lab-frame L is never changed
             assert_eq!(dl, 0.0, "{rot:?}: lab-frame angular momentum changed");
