@@ -2,7 +2,7 @@
 //! clay column sample, with the memory, the neighbour build time and (with `--profile`) the
 //! time per phase of a step.
 
-use claymd::bench::{clay_dense, clay_layout, gb_disc, gb_side};
+use claymd::bench::{clay_dense_ordered, clay_layout, gb_disc, gb_side};
 use claymd::protocol::Simulation;
 use std::process::ExitCode;
 
@@ -35,6 +35,10 @@ pub struct BenchArgs {
     /// e.g. 288,1000,10648,100000,1000000
     #[arg(long, value_delimiter = ',')]
     particles: Vec<usize>,
+    /// clay case: store the particles in a random order (the same sample), to see what an
+    /// aged sample's scattered memory access costs
+    #[arg(long)]
+    shuffle: bool,
     /// time each phase of a step (integration, box, neighbour list, sites, pair loop, gather,
     /// rest of the forces, checks) and print the split
     #[arg(long)]
@@ -77,7 +81,7 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, claymd::Error> {
     if a.case != Case::GayBerne {
         for &(cols, per_col) in &columns {
             for &t in &a.threads {
-                measure(&a, "clay-columns-ph8", t, || clay_dense(cols, per_col, 300.0, &a.set))?;
+                measure(&a, "clay-columns-ph8", t, || clay_dense_ordered(cols, per_col, 300.0, &a.set, a.shuffle))?;
             }
         }
     }

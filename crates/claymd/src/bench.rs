@@ -107,11 +107,30 @@ pub fn clay_columns(cols: usize, per_col: usize, seed: u64) -> crate::system::Sy
 
 /// A set-up simulation of the dense clay benchmark, with optional friction-free overrides.
 pub fn clay_dense(cols: usize, per_col: usize, temperature: f64, overrides: &[String]) -> Result<Simulation> {
+    clay_dense_ordered(cols, per_col, temperature, overrides, false)
+}
+
+/// [`clay_dense`] with the particles stored in a random order when `shuffle` is set (the same
+/// sample, indices no longer following space): what the memory access of an aged sample,
+/// whose particles have moved away from their lattice neighbours, costs.
+pub fn clay_dense_ordered(cols: usize, per_col: usize, temperature: f64, overrides: &[String], shuffle: bool) -> Result<Simulation> {
     static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let dir = std::env::temp_dir().join(format!("claymd-bench-{}-{call}-{cols}-{per_col}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| crate::Error::io(&dir, e))?;
-    let sys = clay_columns(cols, per_col, 99);
+    let mut sys = clay_columns(cols, per_col, 99);
+    if shuffle {
+        use rand::seq::SliceRandom;
+        use rand::SeedableRng;
+        let mut order: Vec<usize> = (0..sys.len()).collect();
+        order.shuffle(&mut rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5));
+        let p = &sys.particles;
+        let mut q = crate::system::Particles::default();
+        for &k in &order {
+            q.push(p.id[k], p.kind[k], p.x[k], p.q[k]);
+        }
+        sys.particles = q;
+    }
     let data = dir.join("columns.data");
     crate::io::write_atomic(&data, crate::io::lammps_data::write(&sys, "claymd dense clay benchmark").as_bytes())?;
     let lc = LoadedConfig::from_str(&clay_config(temperature), "<clay bench>", &dir, "clay-bench", overrides)?;
