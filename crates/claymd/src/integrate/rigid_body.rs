@@ -171,20 +171,25 @@ mod tests {
     use super::*;
     use crate::system::{Domain, Particles, Species};
 
+    /// One free body of semi-axes `radii` at the origin, tilted, with angular momentum `l`.
+    fn one_body(radii: DVec3, l: DVec3) -> System {
+        let mut p = Particles::default();
+        p.push(1, 0, DVec3::ZERO, Quat::new(0.9, 0.1, -0.3, 0.2).normalize());
+        p.angmom[0] = l;
+        System {
+            particles: p,
+            species: vec![Species::new(radii, 2.6)],
+            domain: Domain::new(DVec3::splat(-10.0), DVec3::splat(10.0)),
+            step: 0,
+            time: 0.0,
+        }
+    }
+
     /// Torque-free asymmetric top (three different moments) spinning mostly about the
     /// intermediate axis, the hardest case (Dzhanibekov flips). Returns the largest relative
     /// kinetic-energy error over the first and the second half of the run, and |ΔL|/|L|.
     fn top(rotation: Rotation, dt: f64, steps: usize) -> (f64, f64, f64) {
-        let mut p = Particles::default();
-        p.push(1, 0, DVec3::ZERO, Quat::new(0.9, 0.1, -0.3, 0.2).normalize());
-        p.angmom[0] = DVec3::new(0.05, 3.0, 0.1);
-        let mut sys = System {
-            particles: p,
-            species: vec![Species::new(DVec3::new(1.0, 0.6, 0.2), 2.6)],
-            domain: Domain::new(DVec3::splat(-10.0), DVec3::splat(10.0)),
-            step: 0,
-            time: 0.0,
-        };
+        let mut sys = one_body(DVec3::new(1.0, 0.6, 0.2), DVec3::new(0.05, 3.0, 0.1));
         let ke = |s: &System| 0.5 * s.particles.angmom[0].dot(s.omega(0));
         let (e0, l0) = (ke(&sys), sys.particles.angmom[0]);
         let mut emax = [0.0f64; 2];
@@ -200,16 +205,7 @@ mod tests {
     /// A torque-free oblate platelet (radii 1, 1, 0.1) after `steps` steps of `dt`: its
     /// orientation and the largest relative kinetic-energy error on the way.
     fn platelet(rotation: Rotation, dt: f64, steps: usize) -> (Quat, f64) {
-        let mut p = Particles::default();
-        p.push(1, 0, DVec3::ZERO, Quat::new(0.9, 0.1, -0.3, 0.2).normalize());
-        p.angmom[0] = DVec3::new(0.03, -0.02, 0.05);
-        let mut sys = System {
-            particles: p,
-            species: vec![Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)],
-            domain: Domain::new(DVec3::splat(-10.0), DVec3::splat(10.0)),
-            step: 0,
-            time: 0.0,
-        };
+        let mut sys = one_body(DVec3::new(1.0, 1.0, 0.1), DVec3::new(0.03, -0.02, 0.05));
         let ke = |s: &System| 0.5 * s.particles.angmom[0].dot(s.omega(0));
         let e0 = ke(&sys);
         let mut emax = 0.0f64;
