@@ -151,17 +151,10 @@ fn measure(
     let rate = (np as f64 * a.steps as f64) / wall;
     let per_step_us = |t: f64| 1e6 * t / a.steps as f64;
     let phases = profile.map(|p| {
-        serde_json::json!({
-            "integrate_us": per_step_us(p.integrate),
-            "box_us": per_step_us(p.box_control),
-            "neighbor_us": per_step_us(p.neighbor),
-            "sites_us": per_step_us(p.forces.sites),
-            "pairs_us": per_step_us(p.forces.pairs),
-            "gather_us": per_step_us(p.forces.gather),
-            "forces_other_us": per_step_us(p.forces_other),
-            "check_us": per_step_us(p.check),
-            "rebuilds": p.rebuilds,
-        })
+        let mut m: serde_json::Map<String, serde_json::Value> =
+            p.phases().iter().map(|&(key, _, t)| (format!("{key}_us"), serde_json::json!(per_step_us(t)))).collect();
+        m.insert("rebuilds".into(), serde_json::json!(p.rebuilds));
+        serde_json::Value::Object(m)
     });
     if a.json {
         out(format!(
@@ -195,17 +188,9 @@ fn measure(
         if let Some(p) = profile {
             let total = p.total();
             let share = |t: f64| if total > 0.0 { 100.0 * t / total } else { 0.0 };
-            out(format!(
-                "  per step (µs, %): integrate {:.1} ({:.0}), box {:.1} ({:.0}), neighbour {:.1} ({:.0}, {} rebuilds), sites {:.1} ({:.0}), pair loop {:.1} ({:.0}), gather {:.1} ({:.0}), rest of forces {:.1} ({:.0}), checks {:.1} ({:.0})",
-                per_step_us(p.integrate), share(p.integrate),
-                per_step_us(p.box_control), share(p.box_control),
-                per_step_us(p.neighbor), share(p.neighbor), p.rebuilds,
-                per_step_us(p.forces.sites), share(p.forces.sites),
-                per_step_us(p.forces.pairs), share(p.forces.pairs),
-                per_step_us(p.forces.gather), share(p.forces.gather),
-                per_step_us(p.forces_other), share(p.forces_other),
-                per_step_us(p.check), share(p.check),
-            ));
+            let parts: Vec<String> =
+                p.phases().iter().map(|&(_, label, t)| format!("{label} {:.1} ({:.0})", per_step_us(t), share(t))).collect();
+            out(format!("  per step (µs, %): {}; {} rebuilds", parts.join(", "), p.rebuilds));
         }
     }
     Ok(())

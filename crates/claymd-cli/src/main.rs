@@ -354,18 +354,6 @@ fn main() -> ExitCode {
 /// The loop's time per phase, as LAMMPS prints its timing breakdown at the end of a run.
 fn phase_line(p: &claymd::protocol::StepProfile) -> String {
     let total = p.total().max(1e-12);
-    let part = |name: &str, t: f64| format!("{name} {:.1} s ({:.0} %)", t, 100.0 * t / total);
-    format!(
-        "time per phase: {}, {}, {} ({} rebuilds), {}, {}, {}, {}, {}; {:.0} µs per step",
-        part("integrate", p.integrate),
-        part("box", p.box_control),
-        part("neighbour list", p.neighbor),
-        p.rebuilds,
-        part("sites", p.forces.sites),
-        part("pair loop", p.forces.pairs),
-        part("gather", p.forces.gather),
-        part("rest of forces", p.forces_other),
-        part("between steps (checks, criteria, increments, output)", p.check),
-        1e6 * total / p.steps as f64
-    )
+    let parts: Vec<String> = p.phases().iter().map(|&(_, label, t)| format!("{label} {t:.1} s ({:.0} %)", 100.0 * t / total)).collect();
+    format!("time per phase: {}; {} list rebuilds; {:.0} µs per step", parts.join(", "), p.rebuilds, 1e6 * total / p.steps as f64)
 }

@@ -104,16 +104,24 @@ pub struct StepProfile {
 }
 
 impl StepProfile {
+    /// The phases as (key, label, seconds), in step order: the one list that printers and
+    /// [`total`](Self::total) read.
+    pub fn phases(&self) -> [(&'static str, &'static str, f64); 8] {
+        [
+            ("integrate", "integrate", self.integrate),
+            ("box", "box", self.box_control),
+            ("neighbor", "neighbour list", self.neighbor),
+            ("sites", "sites", self.forces.sites),
+            ("pairs", "pair loop", self.forces.pairs),
+            ("gather", "gather", self.forces.gather),
+            ("forces_other", "rest of forces", self.forces_other),
+            ("check", "between steps (checks, criteria, output)", self.check),
+        ]
+    }
+
     /// Total time over the phases (s).
     pub fn total(&self) -> f64 {
-        self.integrate
-            + self.box_control
-            + self.neighbor
-            + self.forces.sites
-            + self.forces.pairs
-            + self.forces.gather
-            + self.forces_other
-            + self.check
+        self.phases().iter().map(|p| p.2).sum()
     }
 }
 
