@@ -343,3 +343,60 @@ fn fire_stages_reach_every_target_relaxed_and_resume_bitwise() {
     assert_resumes_bitwise(&lc, &dir, &a, (0.8 * total) as u64, &["curves.csv", "thermo.csv"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn fire_box_stages_relax_the_box_with_the_particles_and_resume_bitwise() {
+    use claymd::protocol::StopReason;
+    use std::sync::atomic::AtomicBool;
+    // one relaxation per target, the box strain of the controlled axes a coordinate of FIRE;
+    // the oedometer loads to 0.3 kPa and unloads to 0.14 kPa: the box moves both ways
+    let fire = [
+        "stage[1].relax=\"fire-box\"",
+        "stage[2].relax=\"fire-box\"",
+        "stage[2].targets_kpa=[0.3, 0.14]",
+        "stage[1].force_ratio=1e-3",
+        "stage[2].force_ratio=1e-3",
+        "stage[1].torque_ratio=1e-3",
+        "stage[2].torque_ratio=1e-3",
+        "stage[1].max_steps=300000",
+        "stage[2].max_steps=300000",
+        "stage[1].on_budget=\"stop\"",
+        "stage[2].on_budget=\"stop\"",
+        "fire.dt_max=1000",
+    ];
+    let (dir, lc) = staged_columns(24, &fire);
+    let prov = claymd::io::provenance::Provenance::default();
+    let never = AtomicBool::new(false);
+    let mut a = lc.start(&dir.join("a"), false, &prov).unwrap();
+    let l0 = a.sim().system().domain.len;
+    let s = a.run(&never, &mut |_, _| {}).unwrap();
+    assert_eq!(s.reason, StopReason::Completed, "{:?}", s.message);
+    let text = std::fs::read_to_string(dir.join("a/curves.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let col = |r: &Vec<&str>, n: &str| r[header.iter().position(|h| *h == n).unwrap()].parse::<f64>().unwrap();
+    assert_eq!(rows.len(), 3);
+    let mut total = 0.0;
+    for r in &rows {
+        let (t, m) = (col(r, "target_kpa"), if col(r, "stage") == 2.0 { col(r, "p_kpa") } else { col(r, "sigma_v_kpa") });
+        eprintln!("target {t}: {m} kPa, e {}, {} iterations, force ratio {:e}", col(r, "e"), col(r, "steps"), col(r, "force_ratio"));
+        assert_eq!(col(r, "converged"), 1.0);
+        assert!((m - t).abs() <= 0.01 * t, "the reported stress {m} is within 1 % of {t}");
+        assert_eq!(col(r, "sigma_window_kpa"), m, "judged at rest on the stress reported");
+        assert!(col(r, "force_ratio") <= 1e-3 && col(r, "torque_ratio") <= 1e-3);
+        total += col(r, "steps");
+    }
+    assert!(col(&rows[1], "e") < col(&rows[0], "e"), "loaded: compressed");
+    assert!(col(&rows[2], "e") > col(&rows[1], "e"), "unloaded: the box expanded");
+    // the isotropic stage strains every axis alike, the oedometer only z: the lateral
+    // lengths at the end are those the isotropic stage left, in the ratios of the start
+    let l = a.sim().system().domain.len;
+    assert!(((l.x / l0.x) - (l.y / l0.y)).abs() < 1e-12, "lateral strains equal: {l:?} from {l0:?}");
+    assert!(l.x < l0.x && (l.z / l0.z - l.x / l0.x).abs() > 1e-6, "compressed isotropically, then along z only");
+    assert!(col(&rows[2], "w_friction") > 0.0, "friction acts in the oedometer stage");
+    assert_eq!(a.sim().thermo().ke_trans + a.sim().thermo().ke_rot, 0.0, "left at rest");
+    // interrupted inside the relaxations (the box moving) and resumed: bit for bit the same
+    assert_resumes_bitwise(&lc, &dir, &a, (0.6 * total) as u64, &["curves.csv", "thermo.csv"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

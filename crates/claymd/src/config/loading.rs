@@ -112,6 +112,16 @@ pub enum RelaxMethod {
     Dynamics,
     /// strain increments at a fixed box, each relaxed to static equilibrium by FIRE 2.0
     Fire,
+    /// FIRE 2.0 over the particles and the box strain of the controlled axes together: one
+    /// relaxation of the enthalpy at the target stress (LAMMPS `fix box/relax` with a minimiser)
+    FireBox,
+}
+
+impl RelaxMethod {
+    /// Reached by FIRE relaxation (`fire` or `fire-box`): a step is one FIRE iteration.
+    pub fn is_fire(self) -> bool {
+        matches!(self, RelaxMethod::Fire | RelaxMethod::FireBox)
+    }
 }
 
 /// What a target does when it spends its step budget without meeting its criteria.

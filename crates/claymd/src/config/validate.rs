@@ -271,9 +271,10 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
         if st.relax_iterations == 0 {
             p.push(format!("{base}.relax_iterations"), st.relax_iterations, "must be ≥ 1");
         }
-        if st.relax == RelaxMethod::Fire {
+        if st.relax.is_fire() {
+            let name = if st.relax == RelaxMethod::Fire { "\"fire\"" } else { "\"fire-box\"" };
             if !c.motion.is_empty() {
-                p.push(format!("{base}.relax"), "\"fire\"", "FIRE relaxation does not support prescribed motion ([[motion]])");
+                p.push(format!("{base}.relax"), name, "FIRE relaxation does not support prescribed motion ([[motion]])");
             }
             if st.force_ratio == 0.0 && st.torque_ratio == 0.0 {
                 p.push(
@@ -320,6 +321,7 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
     if !(f.dmax > 0.0 && f.dmax <= 1.0) {
         p.push("fire.dmax", f.dmax, "must be in (0, 1] µm");
     }
+    p.range("fire.box_mass", f.box_mass, 1e-6, 1e6);
     if !c.stage.is_empty() && c.control.is_none() {
         p.push("control", "(missing)", "stages need [control] for the servo settings (mode and target come from each stage)");
     }

@@ -37,6 +37,9 @@ pub struct FireParams {
     /// largest displacement of any point of a particle in one iteration (µm; centre plus
     /// rim: |Δx| + a|Δθ|), as LAMMPS `dmax`; Δt of the iteration is cut to respect it
     pub dmax: f64,
+    /// `relax = "fire-box"`: the inertia of the box strain, in units of M d² (M the sample's
+    /// mass, d the mean platelet diameter); smaller lets the box follow the stress sooner
+    pub box_mass: f64,
 }
 
 impl Default for FireParams {
@@ -51,6 +54,7 @@ impl Default for FireParams {
             f_alpha: 0.99,
             max_uphill: 2000,
             dmax: 0.01,
+            box_mass: 0.01,
         }
     }
 }
@@ -80,6 +84,12 @@ pub struct FireState {
     pub alpha: f64,
     /// iterations so far
     pub iteration: u64,
+    /// `relax = "fire-box"`: the pseudo-velocity of the box's log strain ẋ (1/µs) of the
+    /// controlled axes
+    pub box_v: f64,
+    /// the step the last iteration actually took (µs): Δt, or less where `dmax` cut it; the
+    /// half step back of a restart undoes half of it
+    pub last_step: f64,
     downhill: u32,
     uphill: u32,
 }
@@ -87,13 +97,14 @@ pub struct FireState {
 impl FireState {
     /// Start: Δt = the run's time step, α = α0.
     pub fn new(params: FireParams, dt0: f64) -> Self {
-        FireState { params, dt0, dt: dt0, alpha: params.alpha0, iteration: 0, downhill: 0, uphill: 0 }
+        FireState { params, dt0, dt: dt0, alpha: params.alpha0, iteration: 0, box_v: 0.0, last_step: 0.0, downhill: 0, uphill: 0 }
     }
 
     /// Adapt Δt and α to the power `p` = Σ F·v + τ·ω of the current velocities (Guénolé et al.
     /// 2020, Algorithm 2, lines 4–19). The caller makes the half step back and zeroes the
-    /// velocities on [`Power::Restart`] before it shrinks Δt, which this call has already done:
-    /// the half step uses the Δt returned in `back`.
+    /// velocities on [`Power::Restart`]: the half step uses the step returned in `back`, the
+    /// one the last iteration took ([`last_step`](Self::last_step), which the caller records:
+    /// Δt where `dmax` did not cut it), not the Δt this call has shrunk.
     pub fn power(&mut self, p: f64) -> (Power, f64) {
         self.iteration += 1;
         let pr = self.params;
@@ -111,7 +122,7 @@ impl FireState {
         if self.uphill > pr.max_uphill {
             return (Power::Stuck, 0.0);
         }
-        let back = self.dt;
+        let back = self.last_step;
         // initial delay: no shrinking in the first `delay` iterations
         if self.iteration >= u64::from(pr.delay) {
             if self.dt * pr.f_dec >= pr.dt_min * self.dt0 {
@@ -140,8 +151,10 @@ mod tests {
             s.power(1.0);
         }
         assert_eq!(s.dt, 10.0, "capped at dt_max");
+        // the last move was cut by dmax to 4: the half step back undoes half of that move
+        s.last_step = 4.0;
         let (what, back) = s.power(-1.0);
-        assert_eq!((what, back), (Power::Restart, 10.0));
+        assert_eq!((what, back), (Power::Restart, 4.0));
         assert_eq!((s.dt, s.alpha), (5.0, 0.25));
     }
 

@@ -9,7 +9,7 @@
 
 use super::plan::Plan;
 use super::plan::{RelaxMethod, Target};
-use super::simulation::{FireIteration, Restored, Simulation};
+use super::simulation::{BoxDof, FireIteration, Restored, Simulation};
 use super::stage::{Equilibrium, Outcome, StageState, WindowSample};
 use super::state::{OutputLengths, RunState};
 use crate::analysis::Thermo;
@@ -261,16 +261,18 @@ impl Driver {
 
     /// The current target when it is reached by FIRE relaxation.
     fn fire_target(&self) -> bool {
-        self.schedule.as_ref().and_then(|s| self.plan.targets.get(s.state.target)).is_some_and(|t| t.relax == RelaxMethod::Fire)
+        self.schedule.as_ref().and_then(|s| self.plan.targets.get(s.state.target)).is_some_and(|t| t.relax.is_fire())
     }
 
     /// One step of a `fire` target: one iteration of its relaxation (started if none is in
     /// progress).
     fn fire_advance(&mut self) -> Result<FireIteration> {
         let sch = self.schedule.as_mut().expect("a fire target has a schedule");
+        let tg = &self.plan.targets[sch.state.target];
+        let box_dof = (tg.relax == RelaxMethod::FireBox).then(|| box_dof(tg)).flatten();
         let (params, dt) = (self.plan.fire, self.sim.dt());
         let st = sch.state.quasi_static.fire.get_or_insert_with(|| FireState::new(params, dt));
-        self.sim.fire_step(st)
+        self.sim.fire_step(st, box_dof)
     }
 
     /// After a step of a staged run: sample the criteria, and close the target when they are
@@ -296,6 +298,7 @@ impl Driver {
                 };
                 sch.state.record(tg, sample)
             }
+            Some(it) if tg.relax == RelaxMethod::FireBox => fire_box_judge(&mut self.sim, &mut sch.state, tg, it),
             Some(it) => fire_judge(&mut self.sim, &mut sch.state, tg, it)?,
         };
         let (converged, means, steps) = match outcome {
@@ -423,7 +426,7 @@ impl Driver {
                 if sch.state.steps >= tg.max_steps && tg.on_budget == super::plan::OnBudget::Stop {
                     let means = match tg.relax {
                         RelaxMethod::Dynamics => sch.state.means(tg),
-                        RelaxMethod::Fire => {
+                        RelaxMethod::Fire | RelaxMethod::FireBox => {
                             let (force_ratio, torque_ratio) = self.sim.residual_ratios();
                             let stress = self.sim.servo().map_or(0.0, |s| s.measured(self.sim.stress_diag()));
                             Equilibrium { stress, force_ratio, torque_ratio, ke_ratio: 0.0, creep: 0.0, state: None }
@@ -495,6 +498,47 @@ impl Driver {
             profile: self.sim.take_profile(),
         })
     }
+}
+
+/// The box coordinate of a `fire-box` target: the axes its mode controls, and its stress.
+fn box_dof(tg: &Target) -> Option<BoxDof> {
+    let axes = match tg.mode {
+        ControlMode::Isotropic => DVec3::ONE,
+        ControlMode::Oedometer => DVec3::Z,
+        ControlMode::None => return None,
+    };
+    Some(BoxDof { axes, target: tg.target })
+}
+
+/// Judge a step of a `fire-box` target: one relaxation of the particles and the box
+/// together, done when both ratios are within their bounds and the configurational stress
+/// within tolerance of the target; the particles then come to rest and the target is met.
+/// A relaxation that FIRE gives up on (stuck) starts afresh; the budget as for every target
+/// ([model: quasi-static loading](../../../docs/model.md#quasi-static-loading)).
+fn fire_box_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: FireIteration) -> Outcome {
+    st.steps += 1;
+    let ok = |x: f64, bound: f64| bound == 0.0 || x <= bound;
+    let means = Equilibrium {
+        stress: it.stress,
+        force_ratio: it.force_ratio,
+        torque_ratio: it.torque_ratio,
+        ke_ratio: 0.0,
+        creep: 0.0,
+        state: None,
+    };
+    let relaxed = ok(it.force_ratio, tg.force_ratio) && ok(it.torque_ratio, tg.torque_ratio);
+    if relaxed && tg.met(&means, it.stress) {
+        sim.come_to_rest();
+        return st.close(true, means);
+    }
+    if it.stuck {
+        st.quasi_static.fire = None;
+    }
+    let out = st.budget(tg, means);
+    if matches!(out, Outcome::Closed { .. }) {
+        sim.come_to_rest();
+    }
+    out
 }
 
 /// Judge a step of a `fire` target: while the relaxation goes on, only the budget; when it

@@ -4,7 +4,7 @@
 //! final integrate → blow-up check. The energy ledger is kept here.
 
 mod relax;
-pub use relax::{FireIteration, RelaxOutcome, RelaxTolerance};
+pub use relax::{BoxDof, FireIteration, RelaxOutcome, RelaxTolerance};
 
 use super::plan::{Motion, Plan};
 use super::prepare;

@@ -41,6 +41,19 @@ pub struct RelaxOutcome {
     pub torque_ratio: f64,
 }
 
+/// The box as one more degree of freedom of a relaxation (`relax = "fire-box"`): the log
+/// strain x of the controlled axes, driven by the generalised force of the enthalpy
+/// H = U + σ_t V, F_x = −∂H/∂x = V Σ_a∈axes (σ_aa − σ_t) (σ the configurational stress,
+/// compression positive), with the inertia `box_mass` · M d²
+/// ([model: quasi-static loading](../../../../docs/model.md#quasi-static-loading)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoxDof {
+    /// 1 for each controlled axis, else 0: (1, 1, 1) isotropic, (0, 0, 1) one-dimensional
+    pub axes: DVec3,
+    /// the target stress σ_t (kPa)
+    pub target: f64,
+}
+
 /// `q` turned by the rotation vector `w` (lab frame): q' = exp(w/2) ⊗ q.
 fn rotated(q: Quat, w: DVec3) -> Quat {
     let angle = w.length();
@@ -80,19 +93,13 @@ impl Simulation {
     /// `moved` (Δx, Δθ per particle since the last evaluation) over the pseudo-time `h`;
     /// no thermostat, and no tangential damping γ_t (a rate term, meaningless for FIRE's
     /// pseudo-velocities).
-    fn relax_forces(&mut self, moved: &[(DVec3, DVec3)], h: f64) {
+    /// `strain_rate` is the box's part of the motion (ε/h per axis; zero at a fixed box).
+    fn relax_forces(&mut self, moved: &[(DVec3, DVec3)], h: f64, strain_rate: DVec3) {
         match &self.friction_static {
             Some(fr) => {
                 self.kinematics.clear();
                 self.kinematics.extend(moved.iter().map(|(dx, dw)| (*dx / h, *dw / h)));
-                let fs = FrictionStep {
-                    friction: fr,
-                    kinematics: &self.kinematics,
-                    strain_rate: DVec3::ZERO,
-                    dt: h,
-                    increment: true,
-                    trace: None,
-                };
+                let fs = FrictionStep { friction: fr, kinematics: &self.kinematics, strain_rate, dt: h, increment: true, trace: None };
                 self.last = self.model.compute(&mut self.system, &self.nl, Some((&fs, &mut self.contacts)));
                 self.ledger.w_friction += self.last.friction.dissipated;
             }
@@ -118,7 +125,7 @@ impl Simulation {
         let mut out = RelaxOutcome { converged: false, stuck: false, iterations: 0, force_ratio: fr, torque_ratio: tr };
         let done = |fr: f64, tr: f64| fr <= tol.force_ratio && tr <= tol.torque_ratio;
         while !done(fr, tr) && out.iterations < tol.max_iterations {
-            let it = self.fire_iteration(&mut st, a_rim)?;
+            let it = self.fire_iteration(&mut st, a_rim, None)?;
             if it.stuck {
                 out.stuck = true;
                 break;
@@ -143,12 +150,48 @@ impl Simulation {
 
     /// One FIRE step of a stage schedule: one iteration of the relaxation `st`, counted as a
     /// step of the run (the clock reads step × Δt, a pseudo-time while relaxing).
-    pub fn fire_step(&mut self, st: &mut FireState) -> Result<FireIteration> {
+    /// With `box_dof` the box strain of its axes relaxes with the particles (`fire-box`).
+    pub fn fire_step(&mut self, st: &mut FireState, box_dof: Option<BoxDof>) -> Result<FireIteration> {
         self.check_relaxable()?;
         self.system.step += 1;
         self.system.time = self.system.step as f64 * self.dt;
         let a_rim = self.mean_rim();
-        self.fire_iteration(st, a_rim)
+        self.fire_iteration(st, a_rim, box_dof)
+    }
+
+    /// The configurational stress diagonal (kPa) of the last force evaluation: the stress of
+    /// the particles at rest, which FIRE's pseudo-velocities do not enter.
+    pub fn configurational_stress_diag(&self) -> DVec3 {
+        let (w, vol) = (self.last.virial, self.system.domain.volume());
+        DVec3::new(w[0], w[4], w[8]) / vol
+    }
+
+    /// The controlled stress of `box_dof`'s axes (their mean configurational σ_aa, kPa) and
+    /// the box force F_x = V Σ_a∈axes (σ_aa − σ_t) (1e-15 J).
+    fn box_force(&self, b: &BoxDof) -> (f64, f64) {
+        let d = self.configurational_stress_diag();
+        let n = b.axes.x + b.axes.y + b.axes.z;
+        let sigma = d.dot(b.axes) / n;
+        (sigma, self.system.domain.volume() * n * (sigma - b.target))
+    }
+
+    /// The inertia of the box strain: `box_mass` · M d², M the sample's mass and d the mean
+    /// platelet diameter (1e-15 kg µm²).
+    fn box_inertia(&self, params: &FireParams) -> f64 {
+        let m: f64 = (0..self.system.len()).map(|k| self.system.mass(k)).sum();
+        params.box_mass * m * (2.0 * self.mean_rim()).powi(2)
+    }
+
+    /// Strain the controlled axes by the log strain `x` (L_a → L_a e^x), remapping the
+    /// positions affinely about the box centre; returns the strain per axis.
+    fn deform_box(&mut self, axes: DVec3, x: f64) -> Result<DVec3> {
+        let eps = axes * x.exp_m1();
+        let new_len = self.system.domain.len * (DVec3::ONE + eps);
+        let mut pos = std::mem::take(&mut self.system.particles.x);
+        self.system.domain.deform(new_len, &mut pos);
+        self.system.particles.x = pos;
+        self.nl.check_box(&self.system.domain)?;
+        Ok(eps)
     }
 
     /// Zero every velocity and angular momentum, booking the kinetic energy as damping.
@@ -164,11 +207,23 @@ impl Simulation {
     /// step half back on an uphill step, semi-implicit Euler with the mixing, the dmax cap,
     /// new forces (friction springs moved by the actual displacements). The energy the
     /// iteration removes is booked as damping.
-    fn fire_iteration(&mut self, st: &mut FireState, a_rim: f64) -> Result<FireIteration> {
+    ///
+    /// With `box_dof` the box's log strain x is one more coordinate (Guénolé et al. 2020 relax
+    /// the cell the same way): its power F_x ẋ joins the particles', it steps back with them,
+    /// its pseudo-velocity follows ẍ = F_x / M_x and is zeroed when it points against F_x
+    /// (a one-coordinate QuickMin), and the dmax cap counts the change r_list |Δx| of every
+    /// listed pair separation. The friction springs see the box's part of the relative motion
+    /// as the affine strain rate; the box work is booked with the trapezoidal rule.
+    fn fire_iteration(&mut self, st: &mut FireState, a_rim: f64, box_dof: Option<BoxDof>) -> Result<FireIteration> {
         self.lap(|p| &mut p.check);
         let n = self.system.len();
         let e0 = self.ledger_energy();
+        let w0 = self.last.virial;
         let params = st.params;
+        let box_f = box_dof.map_or(0.0, |b| self.box_force(&b).1);
+        // log strain of the box over this iteration
+        let mut box_x = 0.0;
+
         let mut moved = std::mem::take(&mut self.moved);
         let mut omega = std::mem::take(&mut self.omega_scratch);
         moved.clear();
@@ -177,13 +232,14 @@ impl Simulation {
         // the power of the current velocities, translations and rotations
         let sys = &self.system;
         let power: f64 = (0..n).map(|k| sys.particles.f[k].dot(sys.particles.v[k]) + sys.particles.torque[k].dot(sys.omega(k))).sum();
-        let (what, back) = st.power(power);
+        let (what, back) = st.power(power + box_f * st.box_v);
         match what {
             Power::Stuck => {
                 self.moved = moved;
                 self.omega_scratch = omega;
                 let (force_ratio, torque_ratio) = self.ratios_with_rim(a_rim);
-                return Ok(FireIteration { stuck: true, force_ratio, torque_ratio });
+                let stress = self.controlled_stress(box_dof);
+                return Ok(FireIteration { stuck: true, force_ratio, torque_ratio, stress });
             }
             Power::Restart => {
                 // half a step back, then at rest
@@ -198,6 +254,8 @@ impl Simulation {
                     m.0 += dx;
                     m.1 += dw;
                 }
+                box_x -= 0.5 * back * st.box_v;
+                st.box_v = 0.0;
             }
             Power::Downhill => {}
         }
@@ -216,7 +274,14 @@ impl Simulation {
         }
         let a = st.alpha;
         let (cv, cl) = (if f2 > 0.0 { a * (v2 / f2).sqrt() } else { 0.0 }, if t2 > 0.0 { a * (l2 / t2).sqrt() } else { 0.0 });
-        let mut reach: f64 = 0.0;
+        // the box: ẍ = F_x / M_x, never against its force
+        if box_dof.is_some() {
+            st.box_v += dt * box_f / self.box_inertia(&params);
+            if st.box_v * box_f <= 0.0 {
+                st.box_v = 0.0;
+            }
+        }
+        let mut reach: f64 = self.nl.r_list * st.box_v.abs() * dt;
         for k in 0..n {
             let p = &mut self.system.particles;
             p.v[k] = (1.0 - a) * p.v[k] + cv * p.f[k];
@@ -226,6 +291,7 @@ impl Simulation {
         }
         // no point of a particle moves more than dmax in one iteration
         let h = if reach > params.dmax { dt * params.dmax / reach } else { dt };
+        st.last_step = h;
         for (k, m) in moved.iter_mut().enumerate() {
             let p = &mut self.system.particles;
             let (dx, dw) = (h * p.v[k], h * omega[k]);
@@ -234,17 +300,33 @@ impl Simulation {
             m.0 += dx;
             m.1 += dw;
         }
+        let mut eps = DVec3::ZERO;
+        if let Some(b) = box_dof {
+            box_x += h * st.box_v;
+            if box_x != 0.0 {
+                eps = self.deform_box(b.axes, box_x)?;
+            }
+        }
         self.lap(|p| &mut p.integrate);
         self.update_list()?;
-        self.relax_forces(&moved, h);
+        self.relax_forces(&moved, h, eps / h);
         self.lap(|p| &mut p.forces_other);
         self.moved = moved;
         self.omega_scratch = omega;
         let (force_ratio, torque_ratio) = self.ratios_with_rim(a_rim);
-        self.ledger.w_damping += e0 - self.ledger_energy();
+        let w1 = self.last.virial;
+        let box_work = -0.5 * ((w0[0] + w1[0]) * eps.x + (w0[4] + w1[4]) * eps.y + (w0[8] + w1[8]) * eps.z);
+        self.ledger.w_box += box_work;
+        self.ledger.w_damping += e0 + box_work - self.ledger_energy();
+        let stress = self.controlled_stress(box_dof);
         self.lap_step(|p| &mut p.integrate);
         self.check_state()?;
-        Ok(FireIteration { stuck: false, force_ratio, torque_ratio })
+        Ok(FireIteration { stuck: false, force_ratio, torque_ratio, stress })
+    }
+
+    /// The mean configurational stress of `box_dof`'s axes (kPa; 0 without).
+    fn controlled_stress(&self, box_dof: Option<BoxDof>) -> f64 {
+        box_dof.map_or(0.0, |b| self.box_force(&b).0)
     }
 
     /// Strain the box by `eps` per axis at once (L_a → L_a (1 + ε_a)), remapping the positions
@@ -277,7 +359,7 @@ impl Simulation {
         self.moved.clear();
         self.moved.resize(n, (DVec3::ZERO, DVec3::ZERO));
         let moved = std::mem::take(&mut self.moved);
-        self.relax_forces(&moved, self.dt);
+        self.relax_forces(&moved, self.dt, DVec3::ZERO);
         self.moved = moved;
         let w1 = self.last.virial;
         self.ledger.w_box -= 0.5 * ((w0[0] + w1[0]) * eps.x + (w0[4] + w1[4]) * eps.y + (w0[8] + w1[8]) * eps.z);
@@ -295,4 +377,7 @@ pub struct FireIteration {
     pub force_ratio: f64,
     /// Σ_k|τ_k| / (a Σ_pairs|F_ij|) after it
     pub torque_ratio: f64,
+    /// `fire-box`: the mean configurational stress of the controlled axes after it (kPa;
+    /// 0 at a fixed box)
+    pub stress: f64,
 }
