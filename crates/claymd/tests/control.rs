@@ -288,53 +288,65 @@ fn a_spent_budget_stops_the_run_and_a_larger_budget_continues_the_same_target() 
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Overrides that reach both stages' targets by `relax` with ratios ≤ 1e-3 within
+/// `max_steps` iterations each, stopping at a spent budget, FIRE's largest step 1000 Δt.
+fn fire_overrides(relax: &str, max_steps: u64, extra: &[&str]) -> Vec<String> {
+    let mut o = Vec::new();
+    for st in [1, 2] {
+        o.push(format!("stage[{st}].relax=\"{relax}\""));
+        o.push(format!("stage[{st}].force_ratio=1e-3"));
+        o.push(format!("stage[{st}].torque_ratio=1e-3"));
+        o.push(format!("stage[{st}].max_steps={max_steps}"));
+        o.push(format!("stage[{st}].on_budget=\"stop\""));
+    }
+    o.push("fire.dt_max=1000".into());
+    o.extend(extra.iter().map(|s| s.to_string()));
+    o
+}
+
+/// The rows of a staged FIRE run's curves.csv (column → value), each checked to be a relaxed
+/// target: converged, the reported stress within 1 % of the target and the one it was judged
+/// on, both ratios ≤ 1e-3, at rest (`ke_ratio = creep = 0`); with the iterations of all.
+fn relaxed_targets(path: &std::path::Path) -> (Vec<std::collections::HashMap<String, f64>>, f64) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<std::collections::HashMap<String, f64>> = lines
+        .map(|l| header.iter().zip(l.split(',')).map(|(h, v)| (h.to_string(), v.parse::<f64>().unwrap_or(f64::NAN))).collect())
+        .collect();
+    assert_eq!(rows.len(), 3);
+    let mut total = 0.0;
+    for r in &rows {
+        let (t, m) = (r["target_kpa"], if r["stage"] == 2.0 { r["p_kpa"] } else { r["sigma_v_kpa"] });
+        eprintln!(
+            "target {t}: {m} kPa, e {}, {} iterations, force ratio {:e}, torque ratio {:e}",
+            r["e"], r["steps"], r["force_ratio"], r["torque_ratio"]
+        );
+        assert_eq!(r["converged"], 1.0);
+        assert!((m - t).abs() <= 0.01 * t, "the reported stress {m} is within 1 % of {t}");
+        assert_eq!(r["sigma_window_kpa"], m, "judged at rest on the stress reported");
+        assert!(r["force_ratio"] <= 1e-3 && r["torque_ratio"] <= 1e-3);
+        assert_eq!((r["ke_ratio"], r["creep"]), (0.0, 0.0), "at rest, judged on one state");
+        total += r["steps"];
+    }
+    (rows, total)
+}
+
 #[test]
 fn fire_stages_reach_every_target_relaxed_and_resume_bitwise() {
     use claymd::protocol::StopReason;
     use std::sync::atomic::AtomicBool;
-    let fire = [
-        "stage[1].relax=\"fire\"",
-        "stage[2].relax=\"fire\"",
-        "stage[1].force_ratio=1e-3",
-        "stage[2].force_ratio=1e-3",
-        "stage[1].torque_ratio=1e-3",
-        "stage[2].torque_ratio=1e-3",
-        "stage[1].max_steps=200000",
-        "stage[2].max_steps=200000",
-        "stage[1].on_budget=\"stop\"",
-        "stage[2].on_budget=\"stop\"",
-        "fire.dt_max=1000",
-    ];
+    let fire = fire_overrides("fire", 200_000, &[]);
     // 24 platelets per column: L_z = 6 µm leaves room to compress above 2 × (cut-off + skin)
+    let fire: Vec<&str> = fire.iter().map(String::as_str).collect();
     let (dir, lc) = staged_columns(24, &fire);
     let prov = claymd::io::provenance::Provenance::default();
     let never = AtomicBool::new(false);
     let mut a = lc.start(&dir.join("a"), false, &prov).unwrap();
     let s = a.run(&never, &mut |_, _| {}).unwrap();
     assert_eq!(s.reason, StopReason::Completed, "{:?}", s.message);
-    let text = std::fs::read_to_string(dir.join("a/curves.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    let col = |r: &Vec<&str>, n: &str| r[header.iter().position(|h| *h == n).unwrap()].parse::<f64>().unwrap();
-    assert_eq!(rows.len(), 3);
-    let mut total = 0.0;
-    for r in &rows {
-        let (t, m) = (col(r, "target_kpa"), if col(r, "stage") == 2.0 { col(r, "p_kpa") } else { col(r, "sigma_v_kpa") });
-        eprintln!(
-            "target {t}: {m} kPa, e {}, {} iterations, force ratio {:e}, torque ratio {:e}",
-            col(r, "e"),
-            col(r, "steps"),
-            col(r, "force_ratio"),
-            col(r, "torque_ratio")
-        );
-        assert_eq!(col(r, "converged"), 1.0);
-        assert!((m - t).abs() <= 0.01 * t, "the reported stress {m} is within 1 % of {t}");
-        assert_eq!(col(r, "sigma_window_kpa"), m, "judged at rest on the stress reported");
-        assert!(col(r, "force_ratio") <= 1e-3 && col(r, "torque_ratio") <= 1e-3);
-        assert_eq!((col(r, "ke_ratio"), col(r, "creep")), (0.0, 0.0), "at rest, at a fixed box");
-        total += col(r, "steps");
-    }
+    let (rows, total) = relaxed_targets(&dir.join("a/curves.csv"));
+    let col = |r: &std::collections::HashMap<String, f64>, n: &str| r[n];
     // the targets are taken in order and every stage ends at rest
     assert_eq!(a.sim().thermo().ke_trans + a.sim().thermo().ke_rot, 0.0);
     assert!(col(&rows[2], "e") < col(&rows[1], "e"), "compressed to the higher target");
@@ -350,20 +362,8 @@ fn fire_box_stages_relax_the_box_with_the_particles_and_resume_bitwise() {
     use std::sync::atomic::AtomicBool;
     // one relaxation per target, the box strain of the controlled axes a coordinate of FIRE;
     // the oedometer loads to 0.3 kPa and unloads to 0.14 kPa: the box moves both ways
-    let fire = [
-        "stage[1].relax=\"fire-box\"",
-        "stage[2].relax=\"fire-box\"",
-        "stage[2].targets_kpa=[0.3, 0.14]",
-        "stage[1].force_ratio=1e-3",
-        "stage[2].force_ratio=1e-3",
-        "stage[1].torque_ratio=1e-3",
-        "stage[2].torque_ratio=1e-3",
-        "stage[1].max_steps=300000",
-        "stage[2].max_steps=300000",
-        "stage[1].on_budget=\"stop\"",
-        "stage[2].on_budget=\"stop\"",
-        "fire.dt_max=1000",
-    ];
+    let fire = fire_overrides("fire-box", 300_000, &["stage[2].targets_kpa=[0.3, 0.14]"]);
+    let fire: Vec<&str> = fire.iter().map(String::as_str).collect();
     let (dir, lc) = staged_columns(24, &fire);
     let prov = claymd::io::provenance::Provenance::default();
     let never = AtomicBool::new(false);
@@ -371,22 +371,8 @@ fn fire_box_stages_relax_the_box_with_the_particles_and_resume_bitwise() {
     let l0 = a.sim().system().domain.len;
     let s = a.run(&never, &mut |_, _| {}).unwrap();
     assert_eq!(s.reason, StopReason::Completed, "{:?}", s.message);
-    let text = std::fs::read_to_string(dir.join("a/curves.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    let col = |r: &Vec<&str>, n: &str| r[header.iter().position(|h| *h == n).unwrap()].parse::<f64>().unwrap();
-    assert_eq!(rows.len(), 3);
-    let mut total = 0.0;
-    for r in &rows {
-        let (t, m) = (col(r, "target_kpa"), if col(r, "stage") == 2.0 { col(r, "p_kpa") } else { col(r, "sigma_v_kpa") });
-        eprintln!("target {t}: {m} kPa, e {}, {} iterations, force ratio {:e}", col(r, "e"), col(r, "steps"), col(r, "force_ratio"));
-        assert_eq!(col(r, "converged"), 1.0);
-        assert!((m - t).abs() <= 0.01 * t, "the reported stress {m} is within 1 % of {t}");
-        assert_eq!(col(r, "sigma_window_kpa"), m, "judged at rest on the stress reported");
-        assert!(col(r, "force_ratio") <= 1e-3 && col(r, "torque_ratio") <= 1e-3);
-        total += col(r, "steps");
-    }
+    let (rows, total) = relaxed_targets(&dir.join("a/curves.csv"));
+    let col = |r: &std::collections::HashMap<String, f64>, n: &str| r[n];
     assert!(col(&rows[1], "e") < col(&rows[0], "e"), "loaded: compressed");
     assert!(col(&rows[2], "e") > col(&rows[1], "e"), "unloaded: the box expanded");
     // the isotropic stage strains every axis alike, the oedometer only z: the lateral
