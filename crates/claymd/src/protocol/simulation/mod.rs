@@ -72,6 +72,8 @@ pub struct Simulation {
     unbalanced_torque: f64,
     /// the mean rim radius a (µm), the lever arm of the torque ratio
     rim_mean: f64,
+    /// the sample's mass M (1e-15 kg), for the box inertia of `fire-box`
+    mass_total: f64,
     /// FIRE scratch: each particle's (Δx, Δθ) since the last force evaluation, and its ω
     moved: Vec<(DVec3, DVec3)>,
     omega_scratch: Vec<DVec3>,
@@ -133,6 +135,7 @@ impl Simulation {
     pub fn new(plan: &Plan, system: System) -> Self {
         let n = system.len();
         let rim_mean = (0..n).map(|k| system.species[system.particles.kind[k] as usize].radii.max_element()).sum::<f64>() / n.max(1) as f64;
+        let mass_total = (0..n).map(|k| system.mass(k)).sum();
         Simulation {
             system,
             model: plan.model.clone(),
@@ -155,6 +158,7 @@ impl Simulation {
             unbalanced: 0.0,
             unbalanced_torque: 0.0,
             rim_mean,
+            mass_total,
             moved: Vec::new(),
             omega_scratch: Vec::new(),
             trace: plan.output.trace.as_ref().map(|t| (t.particle, std::sync::Mutex::new(None))),

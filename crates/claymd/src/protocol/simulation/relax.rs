@@ -178,8 +178,7 @@ impl Simulation {
     /// The inertia of the box strain: `box_mass` · M d², M the sample's mass and d the mean
     /// platelet diameter (1e-15 kg µm²).
     fn box_inertia(&self, params: &FireParams) -> f64 {
-        let m: f64 = (0..self.system.len()).map(|k| self.system.mass(k)).sum();
-        params.box_mass * m * (2.0 * self.mean_rim()).powi(2)
+        params.box_mass * self.mass_total * (2.0 * self.mean_rim()).powi(2)
     }
 
     /// Strain the controlled axes by the log strain `x` (L_a → L_a e^x), remapping the
