@@ -517,7 +517,6 @@ fn box_dof(tg: &Target) -> Option<BoxDof> {
 /// ([model: quasi-static loading](../../../docs/model.md#quasi-static-loading)).
 fn fire_box_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: FireIteration) -> Outcome {
     st.steps += 1;
-    let ok = |x: f64, bound: f64| bound == 0.0 || x <= bound;
     let means = Equilibrium {
         stress: it.stress,
         force_ratio: it.force_ratio,
@@ -526,8 +525,8 @@ fn fire_box_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: Fi
         creep: 0.0,
         state: None,
     };
-    let relaxed = ok(it.force_ratio, tg.force_ratio) && ok(it.torque_ratio, tg.torque_ratio);
-    if relaxed && tg.met(&means, it.stress) {
+    // `met` checks both ratios and the stress (ke_ratio and creep are 0: one state at a time)
+    if tg.met(&means, it.stress) {
         sim.come_to_rest();
         return st.close(true, means);
     }
