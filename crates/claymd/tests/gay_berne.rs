@@ -232,3 +232,52 @@ fn spheres_are_rejected_with_a_clear_error() {
     .to_string();
     assert!(e.contains("type 1 is a sphere"), "{e}");
 }
+
+#[test]
+fn pair_stiffness_of_spheres_is_the_lennard_jones_curvature() {
+    // the preconditioner's stiffness K_k = Σ_j max(U''(r_kj), 0) (docs/model.md#relaxation):
+    // for Gay-Berne spheres U'' = 4ε(156σ¹²/r¹⁴ − 42σ⁶/r⁸); three spheres on a line at
+    // 1.0 and 1.1σ (repulsive side, U'' > 0) and a fourth at 1.4σ from the last (U'' < 0:
+    // not counted)
+    use claymd::system::{Domain, Particles, Species, System};
+    let (eps, sigma) = (0.7, 1.0);
+    let gb = GayBerne::new_general(
+        1.0,
+        1.0,
+        1.0,
+        3.0,
+        &[GbType { radii: DVec3::splat(0.5), wells: DVec3::ONE }],
+        vec![GbPairCoeff { epsilon: eps, sigma }],
+    );
+    let mut p = Particles::default();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let xs = [5.0, 6.0, 7.1, 8.5];
+    for (k, x) in xs.iter().enumerate() {
+        p.push(k as u64 + 1, 0, DVec3::new(*x, 5.0, 5.0), random_quat(&mut rng));
+    }
+    let sys = System {
+        particles: p,
+        species: vec![Species::new(DVec3::splat(0.5), 1.0)],
+        domain: Domain::new(DVec3::ZERO, DVec3::splat(30.0)),
+        step: 0,
+        time: 0.0,
+    };
+    let nl = claymd::neighbor::NeighborList::centre_pairs(&sys, 3.5);
+    let curv = |r: f64| 4.0 * eps * (156.0 * sigma.powi(12) / r.powi(14) - 42.0 * sigma.powi(6) / r.powi(8));
+    let mut expect = [0.0; 4];
+    for i in 0..4 {
+        for j in i + 1..4 {
+            let r: f64 = xs[j] - xs[i];
+            if r < 3.0 && curv(r) > 0.0 {
+                expect[i] += curv(r);
+                expect[j] += curv(r);
+            }
+        }
+    }
+    assert!(curv(1.4) < 0.0 && expect[3] == 0.0, "the last sphere sits on the attractive side");
+    let (mut sites, mut k) = (Vec::new(), Vec::new());
+    claymd::interaction::pair_stiffness(&gb, &sys, &nl, &mut sites, &mut k);
+    for i in 0..4 {
+        assert!((k[i] - expect[i]).abs() <= 1e-6 * expect[0], "particle {i}: K = {} vs {}", k[i], expect[i]);
+    }
+}

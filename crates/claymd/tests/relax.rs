@@ -3,7 +3,7 @@
 //! several starts to one minimum, a clay stack relaxes (slowly: its soft modes), and with
 //! friction the springs are kept, follow the relaxation's displacements and decide the rest state.
 
-use claymd::integrate::fire::FireParams;
+use claymd::integrate::fire::{FireParams, Preconditioner};
 use claymd::protocol::{RelaxTolerance, Simulation};
 
 /// Platelets in a 20 µm box from LAMMPS data rows (`x y z` and quaternion `w i j k`), with
@@ -66,14 +66,15 @@ fn gb_stack(dz: f64) -> Vec<([f64; 3], [f64; 4])> {
 #[test]
 fn fire_brings_a_frictionless_cluster_to_rest_with_forces_and_torques_below_1e_8() {
     // three Gay-Berne discs, tilted and offset, from three spacings: one and the same minimum
+    // by FIRE with the particles' own masses and with the stiffness preconditioner
     let mut energies = Vec::new();
-    for dz in [0.22, 0.25, 0.3] {
+    for (dz, preconditioner) in [0.22, 0.25, 0.3].into_iter().flat_map(|dz| [(dz, Preconditioner::None), (dz, Preconditioner::Stiffness)]) {
         let mut sim = cluster_with(&gb_stack(dz), GB, &["integrator.timestep=0.0005"]);
         let pe0 = sim.thermo().pe;
         let tol = RelaxTolerance { force_ratio: 1e-8, torque_ratio: 1e-8, max_iterations: 10_000 };
-        let out = sim.relax(FireParams::default(), tol).unwrap();
+        let out = sim.relax(FireParams { preconditioner, ..FireParams::default() }, tol).unwrap();
         let t = sim.thermo();
-        eprintln!("dz {dz}: pe {pe0:e} → {:.12e}, {out:?}", t.pe);
+        eprintln!("dz {dz}, {preconditioner:?}: pe {pe0:e} → {:.12e}, {out:?}", t.pe);
         assert!(out.converged && !out.stuck, "{out:?}");
         assert!(out.force_ratio <= 1e-8 && out.torque_ratio <= 1e-8);
         // the ratios are recomputed from the particles' forces and torques
@@ -91,14 +92,16 @@ fn fire_brings_a_frictionless_cluster_to_rest_with_forces_and_torques_below_1e_8
 fn fire_relaxes_a_clay_stack_whose_soft_modes_are_slow() {
     // pH 4 face–face wells are stiff (the cores) and the sideways slide soft: FIRE goes down
     // quickly in energy and slowly in the force ratio (measured: 1.5e-6 after 1e5 iterations)
-    let mut sim = cluster(&stack(), &[]);
-    let pe0 = sim.thermo().pe;
-    let tol = RelaxTolerance { force_ratio: 1e-5, torque_ratio: 1e-5, max_iterations: 100_000 };
-    let out = sim.relax(FireParams::default(), tol).unwrap();
-    let t = sim.thermo();
-    eprintln!("pe {pe0:e} → {:e}, {out:?}", t.pe);
-    assert!(out.converged, "{out:?}");
-    assert!(t.pe < pe0 - 1.0, "into the face–face wells");
+    for preconditioner in [Preconditioner::None, Preconditioner::Stiffness] {
+        let mut sim = cluster(&stack(), &[]);
+        let pe0 = sim.thermo().pe;
+        let tol = RelaxTolerance { force_ratio: 1e-5, torque_ratio: 1e-5, max_iterations: 100_000 };
+        let out = sim.relax(FireParams { preconditioner, ..FireParams::default() }, tol).unwrap();
+        let t = sim.thermo();
+        eprintln!("{preconditioner:?}: pe {pe0:e} → {:e}, {out:?}", t.pe);
+        assert!(out.converged, "{out:?}");
+        assert!(t.pe < pe0 - 1.0, "into the face–face wells");
+    }
 }
 
 #[test]

@@ -2,6 +2,7 @@
 //! (prescribed motion).
 
 use super::schema::FrictionConfig;
+use crate::integrate::fire::Preconditioner;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -75,6 +76,10 @@ pub struct StageConfig {
     /// relaxation goes on until it is relaxed)
     #[serde(default = "default_relax_iterations")]
     pub relax_iterations: u64,
+    /// `fire` and `fire-box` only: FIRE's masses during this stage (replaces
+    /// `[fire] preconditioner`)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preconditioner: Option<Preconditioner>,
     /// inertial-number limit during this stage (replaces `control.inertial_number`)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inertial_number: Option<f64>,

@@ -179,6 +179,7 @@ mod tests {
             strain_increment: 0.01,
             relax_iterations: 1,
             inertial_number: None,
+            preconditioner: None,
             from: None,
             friction: None,
         };

@@ -375,6 +375,7 @@ pub(super) fn targets(c: &Config, system: &System) -> Vec<Target> {
                 ke_bath,
                 inertial_number: st.inertial_number.unwrap_or(base_inertial),
                 relax: st.relax,
+                preconditioner: st.preconditioner.unwrap_or(c.fire.preconditioner),
                 on_budget: st.on_budget,
                 strain_increment: st.strain_increment,
                 relax_iterations: st.relax_iterations,

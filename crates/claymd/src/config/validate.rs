@@ -284,6 +284,13 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
                 );
             }
         }
+        if let (Some(pc), false) = (st.preconditioner, st.relax.is_fire()) {
+            p.push(
+                format!("{base}.preconditioner"),
+                format!("{pc:?}").to_lowercase(),
+                "only a relax = \"fire\" or \"fire-box\" stage relaxes by FIRE",
+            );
+        }
         if let Some(i) = st.inertial_number {
             if !(i.is_finite() && i > 0.0 && i <= 1.0) {
                 p.push(format!("{base}.inertial_number"), i, "must be in (0, 1]");
@@ -322,6 +329,9 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
         p.push("fire.dmax", f.dmax, "must be in (0, 1] µm");
     }
     p.range("fire.box_mass", f.box_mass, 1e-6, 1e6);
+    if !(1..=1_000_000).contains(&f.precondition_every) {
+        p.push("fire.precondition_every", f.precondition_every, "must be in [1, 1000000] iterations");
+    }
     if !c.stage.is_empty() && c.control.is_none() {
         p.push("control", "(missing)", "stages need [control] for the servo settings (mode and target come from each stage)");
     }

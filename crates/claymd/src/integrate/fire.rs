@@ -40,6 +40,26 @@ pub struct FireParams {
     /// `relax = "fire-box"`: the inertia of the box strain, in units of M d² (M the sample's
     /// mass, d the mean platelet diameter); smaller lets the box follow the stress sooner
     pub box_mass: f64,
+    /// the masses FIRE moves the particles with: their own, or scaled to the stiffness of
+    /// their contacts ([`Preconditioner`])
+    pub preconditioner: Preconditioner,
+    /// with `preconditioner = "stiffness"`: iterations between two estimates of the
+    /// stiffness (also estimated at the start and after every uphill step)
+    pub precondition_every: u32,
+}
+
+/// The masses of FIRE's pseudo-dynamics ([model: relaxation](../../../docs/model.md#relaxation)).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preconditioner {
+    /// the particles' own masses and moments of inertia (LAMMPS `min_style fire`)
+    None,
+    /// each particle's mass and inertia raised so that its stiffest motion against its
+    /// neighbours is stable at the largest step: M_k = max(m_k, 2 K_k (dt_max Δt / c)²) and
+    /// I_k → s_k I_k with s_k = max(1, 2 K_k a_k² (dt_max Δt / c)² / I_min,k), K_k the sum of
+    /// its pairs' normal stiffnesses (and friction springs), a_k its rim radius, c = 1
+    /// (a diagonal, Gershgorin-bounded preconditioner of the Hessian)
+    Stiffness,
 }
 
 impl Default for FireParams {
@@ -55,6 +75,8 @@ impl Default for FireParams {
             max_uphill: 2000,
             dmax: 0.01,
             box_mass: 0.01,
+            preconditioner: Preconditioner::Stiffness,
+            precondition_every: 100,
         }
     }
 }
@@ -72,7 +94,7 @@ pub enum Power {
 
 /// The adaptive state of FIRE 2.0: its time step and mixing parameter (part of a checkpoint
 /// taken during a relaxation).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FireState {
     /// parameters
     pub params: FireParams,
@@ -90,6 +112,9 @@ pub struct FireState {
     /// the step the last iteration actually took (µs): Δt, or less where `dmax` cut it; the
     /// half step back of a restart undoes half of it
     pub last_step: f64,
+    /// with the stiffness preconditioner: the factors (s_t, s_r) of each particle's mass and
+    /// inertia, from the last stiffness estimate (empty: all 1)
+    pub scale: Vec<(f64, f64)>,
     downhill: u32,
     uphill: u32,
 }
@@ -97,7 +122,23 @@ pub struct FireState {
 impl FireState {
     /// Start: Δt = the run's time step, α = α0.
     pub fn new(params: FireParams, dt0: f64) -> Self {
-        FireState { params, dt0, dt: dt0, alpha: params.alpha0, iteration: 0, box_v: 0.0, last_step: 0.0, downhill: 0, uphill: 0 }
+        FireState {
+            params,
+            dt0,
+            dt: dt0,
+            alpha: params.alpha0,
+            iteration: 0,
+            box_v: 0.0,
+            last_step: 0.0,
+            scale: Vec::new(),
+            downhill: 0,
+            uphill: 0,
+        }
+    }
+
+    /// Whether the last iteration was uphill (and restarted).
+    pub fn restarted(&self) -> bool {
+        self.uphill > 0
     }
 
     /// Adapt Δt and α to the power `p` = Σ F·v + τ·ω of the current velocities (Guénolé et al.

@@ -365,3 +365,32 @@ pub fn compute_forces<I: PairInteraction>(
     }
     sums
 }
+
+/// The normal stiffness k_ij = ν·(F_i(r + δν) − F_i(r − δν)) / 2δ of every listed pair that
+/// interacts (ν its gap normal, or r̂ without a contact geometry; δ = 1e-6 µm), summed per
+/// particle over its pairs where positive: K_k = Σ_j max(k_kj, 0) (1e-3 N/m), into `out`.
+/// The bound of the largest frequency of particle k against fixed neighbours, used to
+/// precondition FIRE (docs/model.md#relaxation).
+pub fn pair_stiffness<I: PairInteraction>(inter: &I, sys: &System, nl: &NeighborList, sites: &mut Vec<I::Site>, out: &mut Vec<f64>) {
+    const DELTA: f64 = 1e-6;
+    let n = sys.len();
+    let p = &sys.particles;
+    sites.clear();
+    sites.extend((0..n).map(|k| inter.site(p.kind[k], p.q[k])));
+    out.clear();
+    out.resize(n, 0.0);
+    for i in 0..n {
+        for k in nl.start[i] as usize..nl.start[i + 1] as usize {
+            let j = nl.partner[k] as usize;
+            let r = sys.domain.minimum_image(p.x[j] - p.x[i]);
+            let Some(t) = inter.pair(p.kind[i], p.kind[j], &sites[i], &sites[j], r) else { continue };
+            let nu = t.contact.map_or(r.normalize(), |c| c.gap_normal);
+            let f = |s: f64| inter.pair(p.kind[i], p.kind[j], &sites[i], &sites[j], r + s * DELTA * nu).map_or(DVec3::ZERO, |t| t.force_i);
+            let kij = nu.dot(f(1.0) - f(-1.0)) / (2.0 * DELTA);
+            if kij > 0.0 {
+                out[i] += kij;
+                out[j] += kij;
+            }
+        }
+    }
+}

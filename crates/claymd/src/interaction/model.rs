@@ -71,6 +71,14 @@ impl Model {
         }
     }
 
+    /// Per-particle stiffness bounds K_k (see [`super::pair_stiffness`]) into `out`.
+    pub fn stiffness(&mut self, sys: &System, nl: &NeighborList, out: &mut Vec<f64>) {
+        match self {
+            Model::GayBerne { pot, work } => super::pair_stiffness(pot, sys, nl, &mut work.sites, out),
+            Model::Clay { pot, work } => super::pair_stiffness(&**pot, sys, nl, &mut work.sites, out),
+        }
+    }
+
     /// Pair forces and torques into the system, with friction (and its contact history) when given.
     pub fn compute(&mut self, sys: &mut System, nl: &NeighborList, friction: Option<(&FrictionStep<'_>, &mut ContactHistory)>) -> PairSums {
         match self {

@@ -15,7 +15,7 @@ use super::state::{OutputLengths, RunState};
 use crate::analysis::Thermo;
 use crate::control::ControlMode;
 use crate::error::{Error, Result};
-use crate::integrate::fire::FireState;
+use crate::integrate::fire::{FireParams, FireState};
 use crate::io::curves::{CurvePoint, CurvesWriter};
 use crate::io::dump::DumpWriter;
 use crate::io::gaps::{GapRow, GapsWriter};
@@ -270,7 +270,7 @@ impl Driver {
         let sch = self.schedule.as_mut().expect("a fire target has a schedule");
         let tg = &self.plan.targets[sch.state.target];
         let box_dof = (tg.relax == RelaxMethod::FireBox).then(|| box_dof(tg)).flatten();
-        let (params, dt) = (self.plan.fire, self.sim.dt());
+        let (params, dt) = (FireParams { preconditioner: tg.preconditioner, ..self.plan.fire }, self.sim.dt());
         let st = sch.state.quasi_static.fire.get_or_insert_with(|| FireState::new(params, dt));
         self.sim.fire_step(st, box_dof)
     }

@@ -85,6 +85,8 @@ pub struct Target {
     pub inertial_number: f64,
     /// how the target is reached
     pub relax: RelaxMethod,
+    /// FIRE's masses for this target (the stage's `preconditioner`, else `[fire]`'s)
+    pub preconditioner: crate::integrate::fire::Preconditioner,
     /// what a spent budget does
     pub on_budget: OnBudget,
     /// `fire`: largest box strain of one increment

@@ -320,6 +320,7 @@ mod tests {
             ke_bath: 0.0,
             inertial_number: 0.1,
             relax: crate::config::RelaxMethod::Dynamics,
+            preconditioner: crate::integrate::fire::Preconditioner::None,
             on_budget: OnBudget::Continue,
             strain_increment: 0.01,
             relax_iterations: 100,

@@ -67,8 +67,15 @@ impl System {
     /// which needs only the symmetry axis n.
     #[inline]
     pub fn omega(&self, k: usize) -> DVec3 {
+        self.inverse_inertia(k, self.particles.angmom[k])
+    }
+
+    /// R I⁻¹ Rᵀ l for particle k and a lab-frame vector l: its angular velocity when l is its
+    /// angular momentum ([`omega`](Self::omega)).
+    #[inline]
+    pub fn inverse_inertia(&self, k: usize, l: DVec3) -> DVec3 {
         let s = &self.species[self.particles.kind[k] as usize];
-        let (q, l, i) = (self.particles.q[k], self.particles.angmom[k], s.inertia);
+        let (q, i) = (self.particles.q[k], s.inertia);
         if i.x == i.y && i.x > 0.0 && i.z > 0.0 {
             let n = DVec3::new(2.0 * (q.x * q.z + q.w * q.y), 2.0 * (q.y * q.z - q.w * q.x), q.w * q.w - q.x * q.x - q.y * q.y + q.z * q.z);
             l / i.x + (1.0 / i.z - 1.0 / i.x) * n.dot(l) * n

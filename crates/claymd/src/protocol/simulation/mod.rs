@@ -77,6 +77,7 @@ pub struct Simulation {
     /// FIRE scratch: each particle's (Δx, Δθ) since the last force evaluation, and its ω
     moved: Vec<(DVec3, DVec3)>,
     omega_scratch: Vec<DVec3>,
+    stiffness: Vec<f64>,
     trace: Option<(usize, std::sync::Mutex<Option<TraceRecord>>)>,
     /// the phase timer when profiling is on, with the instant of its last lap
     profile: Option<(StepProfile, std::time::Instant)>,
@@ -161,6 +162,7 @@ impl Simulation {
             mass_total,
             moved: Vec::new(),
             omega_scratch: Vec::new(),
+            stiffness: Vec::new(),
             trace: plan.output.trace.as_ref().map(|t| (t.particle, std::sync::Mutex::new(None))),
             profile: None,
         }
@@ -535,9 +537,14 @@ impl Simulation {
     /// Detect a blow-up: any non-finite coordinate, velocity, force or torque, or a particle
     /// moving more than a quarter of the smallest box length in one step.
     fn check_state(&self) -> Result<()> {
+        self.check_state_over(self.dt)
+    }
+
+    /// [`check_state`](Self::check_state) for a move of the pseudo-time `dt`: a FIRE
+    /// iteration moves by its own step h (at most `dmax`), however large its pseudo-velocities.
+    fn check_state_over(&self, dt: f64) -> Result<()> {
         let p = &self.system.particles;
         let limit = 0.25 * self.system.domain.len.min_element();
-        let dt = self.dt;
         let bad = (0..p.len()).into_par_iter().with_min_len(crate::PARTICLES_PER_TASK).find_first(|&k| {
             !(p.x[k].is_finite()
                 && p.v[k].is_finite()

@@ -11,7 +11,7 @@
 use super::Simulation;
 use crate::analysis;
 use crate::error::{Error, Result};
-use crate::integrate::fire::{FireParams, FireState, Power};
+use crate::integrate::fire::{FireParams, FireState, Power, Preconditioner};
 use crate::interaction::friction::FrictionStep;
 use crate::math::{DVec3, Quat};
 
@@ -140,6 +140,38 @@ impl Simulation {
         Ok(out)
     }
 
+    /// Estimate each particle's stiffness and set the factors of its FIRE mass and inertia
+    /// ([`Preconditioner::Stiffness`]): K_k = Σ_j max(k_kj, 0) over its interacting pairs
+    /// (normal stiffness by a central difference of the pair force) plus k_t of every active
+    /// friction spring; s_t = max(1, 2 K_k τ² / m_k), s_r = max(1, 2 K_k a_k² τ² / I_min,k),
+    /// τ = dt_max Δt (FIRE's largest step), so that ω τ ≤ 1 for every particle (Gershgorin:
+    /// the largest eigenvalue of M⁻¹H is at most max_k 2 K_k / M_k).
+    fn precondition(&mut self, st: &mut FireState) {
+        let mut stiff = std::mem::take(&mut self.stiffness);
+        self.model.stiffness(&self.system, &self.nl, &mut stiff);
+        if let Some(fr) = &self.friction_static {
+            let kind = &self.system.particles.kind;
+            for (k, sp) in self.contacts.springs().iter().enumerate() {
+                if sp.active {
+                    let (i, j) = (self.nl.first[k] as usize, self.nl.partner[k] as usize);
+                    let kt = fr.law(kind[i], kind[j]).k_t;
+                    stiff[i] += kt;
+                    stiff[j] += kt;
+                }
+            }
+        }
+        let tau = st.params.dt_max * st.dt0;
+        let sys = &self.system;
+        st.scale.clear();
+        st.scale.extend(stiff.iter().enumerate().map(|(k, &kk)| {
+            let sp = &sys.species[sys.particles.kind[k] as usize];
+            let a = sp.radii.max_element();
+            let c = 2.0 * kk * tau * tau;
+            ((c / sp.mass).max(1.0), (c * a * a / sp.inertia.min_element()).max(1.0))
+        }));
+        self.stiffness = stiff;
+    }
+
     /// FIRE needs the particles free: prescribed motions are refused.
     fn check_relaxable(&self) -> Result<()> {
         if !self.motions.is_empty() {
@@ -175,10 +207,12 @@ impl Simulation {
         (sigma, self.system.domain.volume() * n * (sigma - b.target))
     }
 
-    /// The inertia of the box strain: `box_mass` · M d², M the sample's mass and d the mean
-    /// platelet diameter (1e-15 kg µm²).
-    fn box_inertia(&self, params: &FireParams) -> f64 {
-        params.box_mass * self.mass_total * (2.0 * self.mean_rim()).powi(2)
+    /// The inertia of the box strain: `box_mass` · M d², M the sample's mass (with the
+    /// stiffness preconditioner, FIRE's masses Σ s_t,k m_k, so that the box keeps its pace
+    /// relative to the particles) and d the mean platelet diameter (1e-15 kg µm²).
+    fn box_inertia(&self, params: &FireParams, scale: &[(f64, f64)]) -> f64 {
+        let mass = if scale.is_empty() { self.mass_total } else { scale.iter().enumerate().map(|(k, s)| s.0 * self.system.mass(k)).sum() };
+        params.box_mass * mass * (2.0 * self.mean_rim()).powi(2)
     }
 
     /// Strain the controlled axes by the log strain `x` (L_a → L_a e^x), remapping the
@@ -222,6 +256,13 @@ impl Simulation {
         let box_f = box_dof.map_or(0.0, |b| self.box_force(&b).1);
         // log strain of the box over this iteration
         let mut box_x = 0.0;
+        let precondition = params.preconditioner == Preconditioner::Stiffness;
+        if precondition && (st.scale.len() != n || st.iteration % u64::from(params.precondition_every) == 0 || st.restarted()) {
+            self.precondition(st);
+        }
+        // the factors of each particle's mass and inertia (1 without a preconditioner)
+        let scale = std::mem::take(&mut st.scale);
+        let s = |k: usize| scale.get(k).copied().unwrap_or((1.0, 1.0));
 
         let mut moved = std::mem::take(&mut self.moved);
         let mut omega = std::mem::take(&mut self.omega_scratch);
@@ -230,12 +271,14 @@ impl Simulation {
         omega.resize(n, DVec3::ZERO);
         // the power of the current velocities, translations and rotations
         let sys = &self.system;
-        let power: f64 = (0..n).map(|k| sys.particles.f[k].dot(sys.particles.v[k]) + sys.particles.torque[k].dot(sys.omega(k))).sum();
+        let power: f64 =
+            (0..n).map(|k| sys.particles.f[k].dot(sys.particles.v[k]) + sys.particles.torque[k].dot(sys.omega(k)) / s(k).1).sum();
         let (what, back) = st.power(power + box_f * st.box_v);
         match what {
             Power::Stuck => {
                 self.moved = moved;
                 self.omega_scratch = omega;
+                st.scale = scale;
                 let (force_ratio, torque_ratio) = self.ratios_with_rim(a_rim);
                 let stress = self.controlled_stress(box_dof);
                 return Ok(FireIteration { stuck: true, force_ratio, torque_ratio, stress });
@@ -243,7 +286,7 @@ impl Simulation {
             Power::Restart => {
                 // half a step back, then at rest
                 for (k, m) in moved.iter_mut().enumerate() {
-                    let w = self.system.omega(k);
+                    let w = self.system.omega(k) / s(k).1;
                     let p = &mut self.system.particles;
                     let (dx, dw) = (-0.5 * back * p.v[k], -0.5 * back * w);
                     p.x[k] += dx;
@@ -262,32 +305,49 @@ impl Simulation {
         let dt = st.dt;
         let (mut v2, mut f2, mut l2, mut t2) = (0.0, 0.0, 0.0, 0.0);
         for k in 0..n {
-            let m = self.system.mass(k);
+            let m = self.system.mass(k) * s(k).0;
             let p = &mut self.system.particles;
             p.v[k] += dt * p.f[k] / m;
             p.angmom[k] += dt * p.torque[k];
-            v2 += p.v[k].length_squared();
-            f2 += p.f[k].length_squared();
-            l2 += p.angmom[k].length_squared();
-            t2 += p.torque[k].length_squared();
+        }
+        for k in 0..n {
+            let sys = &self.system;
+            let p = &sys.particles;
+            if precondition {
+                // the mixing in the metric of the kinetic energy (mass-weighted coordinates):
+                // v ← (1−α) v + α (|u|/|g|) M⁻¹F with |u|² = Σ M v², |g|² = Σ F·M⁻¹F, and
+                // likewise L ← (1−α) L + α (|u_r|/|g_r|) τ with |u_r|² = Σ ω·L, |g_r|² = Σ τ·I⁻¹τ
+                let (m, sr) = (sys.mass(k) * s(k).0, s(k).1);
+                v2 += m * p.v[k].length_squared();
+                f2 += p.f[k].length_squared() / m;
+                l2 += sys.omega(k).dot(p.angmom[k]) / sr;
+                t2 += sys.inverse_inertia(k, p.torque[k]).dot(p.torque[k]) / sr;
+            } else {
+                v2 += p.v[k].length_squared();
+                f2 += p.f[k].length_squared();
+                l2 += p.angmom[k].length_squared();
+                t2 += p.torque[k].length_squared();
+            }
         }
         let a = st.alpha;
         let (cv, cl) = (if f2 > 0.0 { a * (v2 / f2).sqrt() } else { 0.0 }, if t2 > 0.0 { a * (l2 / t2).sqrt() } else { 0.0 });
         // the box: ẍ = F_x / M_x, never against its force
         if box_dof.is_some() {
-            st.box_v += dt * box_f / self.box_inertia(&params);
+            st.box_v += dt * box_f / self.box_inertia(&params, &scale);
             if st.box_v * box_f <= 0.0 {
                 st.box_v = 0.0;
             }
         }
         let mut reach: f64 = self.nl.r_list * st.box_v.abs() * dt;
         for k in 0..n {
+            let m = if precondition { self.system.mass(k) * s(k).0 } else { 1.0 };
             let p = &mut self.system.particles;
-            p.v[k] = (1.0 - a) * p.v[k] + cv * p.f[k];
+            p.v[k] = (1.0 - a) * p.v[k] + (cv / m) * p.f[k];
             p.angmom[k] = (1.0 - a) * p.angmom[k] + cl * p.torque[k];
-            omega[k] = self.system.omega(k);
+            omega[k] = self.system.omega(k) / s(k).1;
             reach = reach.max((self.system.particles.v[k].length() + self.rim(k) * omega[k].length()) * dt);
         }
+        st.scale = scale;
         // no point of a particle moves more than dmax in one iteration
         let h = if reach > params.dmax { dt * params.dmax / reach } else { dt };
         st.last_step = h;
@@ -319,7 +379,7 @@ impl Simulation {
         self.ledger.w_damping += e0 + box_work - self.ledger_energy();
         let stress = self.controlled_stress(box_dof);
         self.lap_step(|p| &mut p.integrate);
-        self.check_state()?;
+        self.check_state_over(h)?;
         Ok(FireIteration { stuck: false, force_ratio, torque_ratio, stress })
     }
 
