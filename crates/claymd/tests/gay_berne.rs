@@ -190,19 +190,25 @@ fn energy_is_invariant_under_a_global_rotation() {
     }
 }
 
+/// Gay-Berne spheres of radius 0.5 (γ = 1, unit wells, cut-off 3): the Lennard-Jones limit,
+/// by the general ellipsoid formula.
+fn spheres(upsilon: f64, mu: f64, eps: f64, sigma: f64) -> GayBerne {
+    GayBerne::new_general(
+        1.0,
+        upsilon,
+        mu,
+        3.0,
+        &[GbType { radii: DVec3::splat(0.5), wells: DVec3::ONE }],
+        vec![GbPairCoeff { epsilon: eps, sigma }],
+    )
+}
+
 #[test]
 fn sphere_limit_is_lennard_jones() {
     // a = b = c = 0.5, ε_a = ε_b = ε_c = 1, γ = 1, σ = 2a: U = 4ε[(σ/r)¹² − (σ/r)⁶]
     let (eps, sigma) = (0.7, 1.0);
     for &(upsilon, mu) in &[(1.0, 1.0), (2.0, 2.0), (0.0, 1.5)] {
-        let gb = GayBerne::new_general(
-            1.0,
-            upsilon,
-            mu,
-            3.0,
-            &[GbType { radii: DVec3::splat(0.5), wells: DVec3::ONE }],
-            vec![GbPairCoeff { epsilon: eps, sigma }],
-        );
+        let gb = spheres(upsilon, mu, eps, sigma);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
         for _ in 0..50 {
             let r = 0.9 + 1.5 * rng.gen::<f64>();
@@ -241,14 +247,7 @@ fn pair_stiffness_of_spheres_is_the_lennard_jones_curvature() {
     // not counted)
     use claymd::system::{Domain, Particles, Species, System};
     let (eps, sigma) = (0.7, 1.0);
-    let gb = GayBerne::new_general(
-        1.0,
-        1.0,
-        1.0,
-        3.0,
-        &[GbType { radii: DVec3::splat(0.5), wells: DVec3::ONE }],
-        vec![GbPairCoeff { epsilon: eps, sigma }],
-    );
+    let gb = spheres(1.0, 1.0, eps, sigma);
     let mut p = Particles::default();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
     let xs = [5.0, 6.0, 7.1, 8.5];

@@ -77,6 +77,7 @@ pub struct Simulation {
     /// FIRE scratch: each particle's (Δx, Δθ) since the last force evaluation, and its ω
     moved: Vec<(DVec3, DVec3)>,
     omega_scratch: Vec<DVec3>,
+    /// FIRE scratch of the stiffness preconditioner: each particle's contact stiffness K_k
     stiffness: Vec<f64>,
     trace: Option<(usize, std::sync::Mutex<Option<TraceRecord>>)>,
     /// the phase timer when profiling is on, with the instant of its last lap
