@@ -274,9 +274,49 @@ fn pair_stiffness_of_spheres_is_the_lennard_jones_curvature() {
         }
     }
     assert!(curv(1.4) < 0.0 && expect[3] == 0.0, "the last sphere sits on the attractive side");
-    let (mut sites, mut k) = (Vec::new(), Vec::new());
-    claymd::interaction::pair_stiffness(&gb, &sys, &nl, &mut sites, &mut k);
+    let (mut sites, mut pair_k, mut k) = (Vec::new(), Vec::new(), Vec::new());
+    claymd::interaction::pair_stiffness(&gb, &sys, &nl, &mut sites, &mut pair_k, &mut k);
     for i in 0..4 {
         assert!((k[i] - expect[i]).abs() <= 1e-6 * expect[0], "particle {i}: K = {} vs {}", k[i], expect[i]);
+    }
+}
+
+#[test]
+fn pair_stiffness_is_the_serial_sum_on_any_number_of_threads() {
+    // a dense lattice of randomly turned discs: the parallel per-pair evaluation and per-particle
+    // sums give bit for bit the serial loop over the half list (each pair's k_ij added to both
+    // members in pair order), on 1, 2 and 3 threads
+    use claymd::protocol::prepare::{lattice, Orientation};
+    use claymd::system::Species;
+    let gb = gb_one_type(1.0, 1.0, 2.0, 4.0, 1.0, 1.0, DVec3::new(1.0, 1.0, 0.34), DVec3::new(1.0, 1.0, 0.2));
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let mut sys = lattice([8, 8, 8], 1.9, Species::new(DVec3::new(2.0, 2.0, 0.68), 1.0), Orientation::Random, &mut rng);
+    let mut nl = claymd::neighbor::NeighborList::new(4.0, 0.3);
+    nl.build(&mut sys).unwrap();
+    let p = &sys.particles;
+    let sites: Vec<_> = (0..sys.len()).map(|k| gb.site(p.kind[k], p.q[k])).collect();
+    let mut serial = vec![0.0; sys.len()];
+    let mut interacting = 0;
+    for i in 0..sys.len() {
+        for k in nl.start[i] as usize..nl.start[i + 1] as usize {
+            let j = nl.partner[k] as usize;
+            let r = sys.domain.minimum_image(p.x[j] - p.x[i]);
+            let Some(t) = gb.pair(0, 0, &sites[i], &sites[j], r) else { continue };
+            interacting += 1;
+            let nu = t.contact.map_or(r.normalize(), |c| c.gap_normal);
+            let f = |s: f64| gb.pair(0, 0, &sites[i], &sites[j], r + s * 1e-6 * nu).map_or(DVec3::ZERO, |t| t.force_i);
+            let kij = nu.dot(f(1.0) - f(-1.0)) / 2e-6;
+            if kij > 0.0 {
+                serial[i] += kij;
+                serial[j] += kij;
+            }
+        }
+    }
+    assert!(interacting > 2 * sys.len() && serial.iter().filter(|&&k| k > 0.0).count() > sys.len() / 2, "a dense sample");
+    for threads in [1, 2, 3] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let (mut sites, mut pair_k, mut k) = (Vec::new(), Vec::new(), Vec::new());
+        pool.install(|| claymd::interaction::pair_stiffness(&gb, &sys, &nl, &mut sites, &mut pair_k, &mut k));
+        assert!(k.iter().zip(&serial).all(|(a, b)| a.to_bits() == b.to_bits()), "{threads} threads");
     }
 }

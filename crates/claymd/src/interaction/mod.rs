@@ -121,6 +121,8 @@ struct Slot {
 pub struct ForceWork<S> {
     /// per-particle sites of the last evaluation
     pub sites: Vec<S>,
+    /// per-pair normal stiffness of the last [`pair_stiffness`]
+    pub pair_k: Vec<f64>,
     slots: Vec<Slot>,
     own: Vec<(DVec3, DVec3)>,
     /// wall time of the loop's three phases when profiling is on (see [`ForcePhases`])
@@ -371,26 +373,44 @@ pub fn compute_forces<I: PairInteraction>(
 /// particle over its pairs where positive: K_k = Σ_j max(k_kj, 0) (1e-3 N/m), into `out`.
 /// The bound of the largest frequency of particle k against fixed neighbours, used to
 /// precondition FIRE (docs/model.md#relaxation).
-pub fn pair_stiffness<I: PairInteraction>(inter: &I, sys: &System, nl: &NeighborList, sites: &mut Vec<I::Site>, out: &mut Vec<f64>) {
+pub fn pair_stiffness<I: PairInteraction>(
+    inter: &I,
+    sys: &System,
+    nl: &NeighborList,
+    sites: &mut Vec<I::Site>,
+    pair_k: &mut Vec<f64>,
+    out: &mut Vec<f64>,
+) {
     const DELTA: f64 = 1e-6;
     let n = sys.len();
     let p = &sys.particles;
     sites.clear();
     sites.extend((0..n).map(|k| inter.site(p.kind[k], p.q[k])));
+    let sites = &sites[..];
+    // every pair's k_ij on its own (in parallel), then each particle's sum over its pairs in
+    // ascending pair order: first those where it is the second member (rows i < k), then its
+    // own row, the order of a serial loop over the half list, so the result is the same on
+    // any number of threads
+    pair_k.clear();
+    pair_k.resize(nl.partner.len(), 0.0);
+    pair_k.par_iter_mut().enumerate().with_min_len(crate::PARTICLES_PER_TASK).for_each(|(k, kij)| {
+        let (i, j) = (nl.first[k] as usize, nl.partner[k] as usize);
+        let r = sys.domain.minimum_image(p.x[j] - p.x[i]);
+        let Some(t) = inter.pair(p.kind[i], p.kind[j], &sites[i], &sites[j], r) else { return };
+        let nu = t.contact.map_or(r.normalize(), |c| c.gap_normal);
+        let f = |s: f64| inter.pair(p.kind[i], p.kind[j], &sites[i], &sites[j], r + s * DELTA * nu).map_or(DVec3::ZERO, |t| t.force_i);
+        *kij = nu.dot(f(1.0) - f(-1.0)) / (2.0 * DELTA);
+    });
+    let pair_k = &pair_k[..];
     out.clear();
     out.resize(n, 0.0);
-    for i in 0..n {
-        for k in nl.start[i] as usize..nl.start[i + 1] as usize {
-            let j = nl.partner[k] as usize;
-            let r = sys.domain.minimum_image(p.x[j] - p.x[i]);
-            let Some(t) = inter.pair(p.kind[i], p.kind[j], &sites[i], &sites[j], r) else { continue };
-            let nu = t.contact.map_or(r.normalize(), |c| c.gap_normal);
-            let f = |s: f64| inter.pair(p.kind[i], p.kind[j], &sites[i], &sites[j], r + s * DELTA * nu).map_or(DVec3::ZERO, |t| t.force_i);
-            let kij = nu.dot(f(1.0) - f(-1.0)) / (2.0 * DELTA);
-            if kij > 0.0 {
-                out[i] += kij;
-                out[j] += kij;
+    out.par_iter_mut().enumerate().with_min_len(crate::PARTICLES_PER_TASK).for_each(|(m, km)| {
+        let second = nl.as_second[nl.second_start[m] as usize..nl.second_start[m + 1] as usize].iter().map(|&k| k as usize);
+        let own = nl.start[m] as usize..nl.start[m + 1] as usize;
+        for k in second.chain(own) {
+            if pair_k[k] > 0.0 {
+                *km += pair_k[k];
             }
         }
-    }
+    });
 }

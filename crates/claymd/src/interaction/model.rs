@@ -74,8 +74,8 @@ impl Model {
     /// Per-particle stiffness bounds K_k (see [`super::pair_stiffness`]) into `out`.
     pub fn stiffness(&mut self, sys: &System, nl: &NeighborList, out: &mut Vec<f64>) {
         match self {
-            Model::GayBerne { pot, work } => super::pair_stiffness(pot, sys, nl, &mut work.sites, out),
-            Model::Clay { pot, work } => super::pair_stiffness(&**pot, sys, nl, &mut work.sites, out),
+            Model::GayBerne { pot, work } => super::pair_stiffness(pot, sys, nl, &mut work.sites, &mut work.pair_k, out),
+            Model::Clay { pot, work } => super::pair_stiffness(&**pot, sys, nl, &mut work.sites, &mut work.pair_k, out),
         }
     }
 
