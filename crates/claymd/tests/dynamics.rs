@@ -106,9 +106,18 @@ fn results_are_bitwise_identical_for_any_thread_count() {
 /// 288 platelets of the dense clay benchmark with friction (μ = 0.5, h_f = 200 nm) on a
 /// pool of `threads`: the state and the contact ledger after `steps` steps.
 fn clay_with_threads(threads: usize, steps: usize, profile: bool) -> (claymd::system::System, claymd::protocol::Ledger) {
+    clay_with_threads_and(threads, steps, profile, &[])
+}
+
+fn clay_with_threads_and(
+    threads: usize,
+    steps: usize,
+    profile: bool,
+    extra: &[&str],
+) -> (claymd::system::System, claymd::protocol::Ledger) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
-        let set = ["friction.mu=0.5".to_string(), "friction.h_f=0.2".to_string()];
+        let set: Vec<String> = ["friction.mu=0.5", "friction.h_f=0.2"].iter().chain(extra).map(|s| s.to_string()).collect();
         let mut sim = claymd::bench::clay_dense(3, 32, 300.0, &set).unwrap();
         if profile {
             sim.enable_profile();
@@ -135,6 +144,18 @@ fn clay_with_friction_is_bitwise_identical_for_any_thread_count_and_with_profili
     let b = clay_with_threads(2, 200, true);
     let c = clay_with_threads(3, 200, false);
     assert!(a == b && b == c, "clay trajectories differ between 1, 2 and 3 threads (or with the profiler on)");
+}
+
+#[test]
+fn spatial_reordering_is_bitwise_identical_for_any_thread_count() {
+    // reordered at the first step and after every list build of a small skin: the order, and so every sum, is
+    // decided from the positions alone, whatever the pool
+    let set = ["neighbor.sort_every=1", "neighbor.sort_above=0", "neighbor.skin=0.002"];
+    let a = clay_with_threads_and(1, 200, false, &set);
+    assert!(a.0.particles.id_order().is_some(), "the particles were reordered");
+    let b = clay_with_threads_and(2, 200, false, &set);
+    let c = clay_with_threads_and(3, 200, false, &set);
+    assert!(a == b && b == c, "reordered clay trajectories differ between 1, 2 and 3 threads");
 }
 
 fn temp_dir(name: &str) -> PathBuf {

@@ -216,9 +216,20 @@ fn sliding_example_shows_the_spring_slider_loop() {
 
 #[test]
 fn resumed_frictional_run_is_bitwise_identical() {
+    frictional_run_resumes_bitwise("plain", &[]);
+}
+
+#[test]
+fn resumed_frictional_run_with_spatial_reordering_is_bitwise_identical() {
+    // reordered every second list build: the checkpoint keeps the order and the build count
+    // of the last reordering, so the resumed run reorders at the same steps
+    frictional_run_resumes_bitwise("sorted", &["neighbor.sort_every=2", "neighbor.sort_above=0", "neighbor.skin=0.0005"]);
+}
+
+fn frictional_run_resumes_bitwise(name: &str, extra: &[&str]) {
     use claymd::protocol::StopReason;
     use std::sync::atomic::{AtomicBool, Ordering};
-    let dir = std::env::temp_dir().join(format!("claymd-fric-resume-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("claymd-fric-resume-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let sys = claymd::bench::clay_columns(3, 20, 99);
@@ -232,6 +243,7 @@ fn resumed_frictional_run_is_bitwise_identical() {
         "output.thermo_every=10",
     ]
     .iter()
+    .chain(extra)
     .map(|s| s.to_string())
     .collect();
     let lc = claymd::config::LoadedConfig::from_str(&claymd::bench::clay_config(1e6), "<t>", &dir, "t", &o).unwrap();
@@ -253,6 +265,10 @@ fn resumed_frictional_run_is_bitwise_identical() {
     let mut b = claymd::config::resume(&dir.join("b"), None, &[]).unwrap();
     assert!(b.sim().contact_history().springs().iter().any(|h| h.active), "contacts restored from the checkpoint");
     b.run(&never, &mut |_, _| {}).unwrap();
+    if !extra.is_empty() {
+        let (sorted_at, builds) = (a.sim().sorted_at(), a.sim().neighbor_list().builds);
+        assert!(sorted_at > 6 && a.sim().system().particles.id_order().is_some(), "reordered: at build {sorted_at} of {builds}");
+    }
     assert!(a.sim().system() == b.sim().system(), "state differs after resume");
     assert_eq!(a.sim().contact_history().springs(), b.sim().contact_history().springs(), "friction history differs after resume");
     assert_eq!(a.sim().ledger().w_friction.to_bits(), b.sim().ledger().w_friction.to_bits());
@@ -418,4 +434,73 @@ fn the_gap_aware_list_gives_bitwise_the_trajectory_of_the_full_list() {
     assert!(gap.thermo().contacts > 0, "the friction path ran on real contacts");
     assert!(full.system() == gap.system(), "the gap-aware list changed the trajectory");
     assert!(full.ledger() == gap.ledger(), "the gap-aware list changed the energy ledger");
+}
+
+/// Each particle's id and (unwrapped x, q, v, angmom).
+type StateById = Vec<(u64, [f64; 13])>;
+/// Each active spring by the ids of its pair (lower first) and ξ of the lower id relative to the other.
+type SpringsById = Vec<((u64, u64), claymd::math::DVec3)>;
+
+/// The state and the active springs by particle id, sorted by id.
+fn by_id(sim: &Simulation) -> (StateById, SpringsById) {
+    let p = &sim.system().particles;
+    let mut s: StateById = (0..p.len())
+        .map(|k| {
+            let (x, q, v, l) = (sim.system().unwrapped(k), p.q[k], p.v[k], p.angmom[k]);
+            (p.id[k], [x.x, x.y, x.z, q.w, q.x, q.y, q.z, v.x, v.y, v.z, l.x, l.y, l.z])
+        })
+        .collect();
+    s.sort_by_key(|r| r.0);
+    let mut springs: SpringsById = sim
+        .contact_records()
+        .iter()
+        .map(|r| {
+            let (a, b) = (p.id[r.i as usize], p.id[r.j as usize]);
+            if a < b {
+                ((a, b), r.xi)
+            } else {
+                ((b, a), -r.xi)
+            }
+        })
+        .collect();
+    springs.sort_by_key(|s| s.0);
+    (s, springs)
+}
+
+#[test]
+fn spatial_reordering_carries_every_particle_and_spring_with_it() {
+    // the same hot, frictional sample stored in a random order, run without and with a spatial
+    // reordering at every list build (tiny skin: dozens of rebuilds): the particles, their
+    // springs (renumbered, turned where a pair's members swap roles) and the energy ledger
+    // follow them, so the two runs agree per particle id to round-off
+    let o = |sort: &str| -> Vec<String> {
+        ["friction.mu=0.5", "friction.h_f=0.2", "neighbor.skin=0.0005", "neighbor.sort_above=0", sort]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    };
+    let mut a = claymd::bench::clay_dense_ordered(3, 20, 1e6, &o("neighbor.sort_every=0"), true).unwrap();
+    let mut b = claymd::bench::clay_dense_ordered(3, 20, 1e6, &o("neighbor.sort_every=1"), true).unwrap();
+    assert!(b.system().particles.id_order().is_some(), "the sample starts out of order");
+    for _ in 0..400 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    assert!(b.neighbor_list().builds > 10, "rebuilds: {}", b.neighbor_list().builds);
+    let ids = &b.system().particles.id;
+    let in_order = ids.windows(2).filter(|w| w[0] < w[1]).count();
+    let ids_a = &a.system().particles.id;
+    assert!(ids != ids_a, "the reordering changed the storage order");
+    let ((sa, ka), (sb, kb)) = (by_id(&a), by_id(&b));
+    let scale = sa.iter().flat_map(|r| r.1).fold(0.0f64, |m, v| m.max(v.abs()));
+    let worst = sa.iter().zip(&sb).flat_map(|(x, y)| x.1.iter().zip(&y.1).map(|(u, v)| (u - v).abs())).fold(0.0, f64::max);
+    assert!(worst <= 1e-9 * scale, "states differ by {worst:e} (scale {scale:e}); {in_order} ordered neighbours");
+    assert!(!ka.is_empty() && ka.len() == kb.len(), "active springs: {} vs {}", ka.len(), kb.len());
+    let xi_max = ka.iter().fold(0.0f64, |m, s| m.max(s.1.length()));
+    for (x, y) in ka.iter().zip(&kb) {
+        assert_eq!(x.0, y.0, "the same contacts");
+        assert!((x.1 - y.1).length() <= 1e-9 * xi_max, "spring {:?}: {:?} vs {:?}", x.0, x.1, y.1);
+    }
+    let (la, lb) = (a.ledger(), b.ledger());
+    assert!(la.w_friction > 0.0 && (la.w_friction - lb.w_friction).abs() <= 1e-9 * la.w_friction, "{la:?} vs {lb:?}");
 }

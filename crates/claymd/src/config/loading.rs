@@ -76,6 +76,11 @@ pub struct StageConfig {
     /// relaxation goes on until it is relaxed)
     #[serde(default = "default_relax_iterations")]
     pub relax_iterations: u64,
+    /// `fire` only: what a relaxed state under tension (σ < −tolerance · target: a cohesive
+    /// network pulling on the box) does: hand the rest of the target to `fire-box`, or go on
+    /// with compressive increments
+    #[serde(default)]
+    pub on_tension: OnTension,
     /// `fire` and `fire-box` only: FIRE's masses during this stage (replaces
     /// `[fire] preconditioner`)
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -127,6 +132,17 @@ impl RelaxMethod {
     pub fn is_fire(self) -> bool {
         matches!(self, RelaxMethod::Fire | RelaxMethod::FireBox)
     }
+}
+
+/// What a `fire` target does with a judged state under tension (docs/config.md#stage).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OnTension {
+    /// relax particles and box together (`fire-box`) for the rest of the target
+    #[default]
+    FireBox,
+    /// go on with strain increments at a fixed box
+    Increment,
 }
 
 /// What a target does when it spends its step budget without meeting its criteria.

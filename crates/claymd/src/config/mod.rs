@@ -178,6 +178,7 @@ mod tests {
             on_budget: OnBudget::Continue,
             strain_increment: 0.01,
             relax_iterations: 1,
+            on_tension: OnTension::FireBox,
             inertial_number: None,
             preconditioner: None,
             from: None,

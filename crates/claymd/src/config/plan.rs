@@ -65,6 +65,7 @@ impl LoadedConfig {
             },
             skin: c.neighbor.skin,
             gap_aware: c.neighbor.gap_aware,
+            sort_every: if system.len() >= c.neighbor.sort_above { c.neighbor.sort_every } else { 0 },
             friction,
             stage_friction,
             motions,
@@ -379,6 +380,7 @@ pub(super) fn targets(c: &Config, system: &System) -> Vec<Target> {
                 on_budget: st.on_budget,
                 strain_increment: st.strain_increment,
                 relax_iterations: st.relax_iterations,
+                on_tension: st.on_tension,
             });
         }
     }

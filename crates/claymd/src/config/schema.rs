@@ -343,12 +343,26 @@ pub struct NeighborConfig {
     /// (clay; no effect for Gay-Berne)
     #[serde(default = "default_true")]
     pub gap_aware: bool,
+    /// reorder the particles in space (cell order) every this many list builds, for cache
+    /// locality (LAMMPS `atom_modify sort`); 0: never
+    #[serde(default = "default_sort_every")]
+    pub sort_every: u64,
+    /// only samples of at least this many particles are reordered (smaller ones fit in cache)
+    #[serde(default = "default_sort_above")]
+    pub sort_above: usize,
 }
 
 impl Default for NeighborConfig {
     fn default() -> Self {
-        NeighborConfig { skin: default_skin(), gap_aware: true }
+        NeighborConfig { skin: default_skin(), gap_aware: true, sort_every: default_sort_every(), sort_above: default_sort_above() }
     }
+}
+
+fn default_sort_every() -> u64 {
+    20
+}
+fn default_sort_above() -> usize {
+    8192
 }
 
 /// `[run]`.

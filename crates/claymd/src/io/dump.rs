@@ -169,7 +169,9 @@ impl DumpWriter {
         let path = self.path.clone();
         let io = |e| Error::io(&path, e);
         self.file.write_all(head.as_bytes()).map_err(io)?;
-        for k in 0..p.len() {
+        // in id order, as the particles were numbered (they may be stored in space order)
+        let order = p.id_order();
+        for k in order.unwrap_or_else(|| (0..p.len()).collect()) {
             self.line.clear();
             for (c, col) in self.columns.iter().enumerate() {
                 if c > 0 {

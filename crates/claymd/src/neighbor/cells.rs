@@ -50,6 +50,11 @@ impl CellGrid {
         CellGrid { n, cell_of, start, members, offsets }
     }
 
+    /// The particles in cell order (cells in x-fastest order, each cell's members by index).
+    pub fn into_members(self) -> Vec<u32> {
+        self.members
+    }
+
     /// Call `f(j)` for every particle j in the cells around particle i's cell (i included).
     #[inline]
     pub fn for_each_candidate(&self, i: usize, mut f: impl FnMut(usize)) {

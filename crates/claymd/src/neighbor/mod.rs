@@ -80,6 +80,13 @@ pub struct ListReference {
     pub q: Vec<Quat>,
 }
 
+/// A spatial order of the particles: the cells of edge ≥ `r_list` in x-fastest order, the
+/// members of each cell by their current index (a stable, deterministic order). `order[k]` is
+/// the current index of the particle that goes to place k.
+pub fn spatial_order(sys: &System, r_list: f64) -> Vec<u32> {
+    CellGrid::build(&sys.particles.x, &sys.domain, r_list).into_members()
+}
+
 impl NeighborList {
     /// Empty list for cut-off `r_cut` and `skin`.
     pub fn new(r_cut: f64, skin: f64) -> Self {

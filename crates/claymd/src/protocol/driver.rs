@@ -8,7 +8,7 @@
 //! the same constructor.
 
 use super::plan::Plan;
-use super::plan::{RelaxMethod, Target};
+use super::plan::{OnTension, RelaxMethod, Target};
 use super::simulation::{BoxDof, FireIteration, Restored, Simulation};
 use super::stage::{Equilibrium, Outcome, StageState, WindowSample};
 use super::state::{OutputLengths, RunState};
@@ -175,6 +175,7 @@ impl Driver {
             neighbor_builds: saved.neighbor_builds,
             ledger: saved.ledger,
             last: saved.last,
+            neighbor_sorted_at: saved.neighbor_sorted_at,
         };
         let sim = Simulation::restore(&plan, restored)?;
         let steps = steps.unwrap_or(plan.steps);
@@ -269,7 +270,8 @@ impl Driver {
     fn fire_advance(&mut self) -> Result<FireIteration> {
         let sch = self.schedule.as_mut().expect("a fire target has a schedule");
         let tg = &self.plan.targets[sch.state.target];
-        let box_dof = (tg.relax == RelaxMethod::FireBox).then(|| box_dof(tg)).flatten();
+        let boxed = tg.relax == RelaxMethod::FireBox || sch.state.quasi_static.boxed;
+        let box_dof = boxed.then(|| box_dof(tg)).flatten();
         let (params, dt) = (FireParams { preconditioner: tg.preconditioner, ..self.plan.fire }, self.sim.dt());
         let st = sch.state.quasi_static.fire.get_or_insert_with(|| FireState::new(params, dt));
         self.sim.fire_step(st, box_dof)
@@ -298,7 +300,9 @@ impl Driver {
                 };
                 sch.state.record(tg, sample)
             }
-            Some(it) if tg.relax == RelaxMethod::FireBox => fire_box_judge(&mut self.sim, &mut sch.state, tg, it),
+            Some(it) if tg.relax == RelaxMethod::FireBox || sch.state.quasi_static.boxed => {
+                fire_box_judge(&mut self.sim, &mut sch.state, tg, it)
+            }
             Some(it) => fire_judge(&mut self.sim, &mut sch.state, tg, it)?,
         };
         let (converged, means, steps) = match outcome {
@@ -370,7 +374,7 @@ impl Driver {
     fn write_trace(&mut self) -> Result<()> {
         let Some(t) = &mut self.trace else { return Ok(()) };
         let sim = &self.sim;
-        let disp = sim.system().unwrapped(t.particle) - t.x0;
+        let disp = sim.system().unwrapped(sim.trace_index().unwrap_or(t.particle)) - t.x0;
         t.writer.write(&TracePoint { time: sim.system().time, disp, contact: sim.trace_record().unwrap_or_default() })
     }
 
@@ -384,6 +388,7 @@ impl Driver {
             system: sim.system().clone(),
             neighbor: sim.neighbor_list().reference.clone(),
             neighbor_builds: sim.neighbor_list().builds,
+            neighbor_sorted_at: sim.sorted_at(),
             ledger: sim.ledger(),
             contacts: sim.contact_records(),
             last: *sim.last(),
@@ -581,6 +586,12 @@ fn fire_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: FireIt
         return Ok(st.close(true, means));
     }
     st.quasi_static.fire = None;
+    if tg.on_tension == OnTension::FireBox && means.stress < -tg.tolerance * tg.target {
+        // a cohesive network under tension at this box: compressive increments cannot find
+        // the target (the secant needs σ > 0), the box follows the network instead
+        st.quasi_static.boxed = true;
+        return Ok(st.budget(tg, means));
+    }
     if !within(means.stress) {
         let l = sim.system().domain.len;
         let (x, axes) = match tg.mode {

@@ -2,7 +2,7 @@
 //! configuration by the `config` module (which reports all problems at once). Nothing after the
 //! plan reads the configuration or unwraps an optional key.
 
-pub use crate::config::{OnBudget, RelaxMethod};
+pub use crate::config::{OnBudget, OnTension, RelaxMethod};
 use crate::control::{ControlMode, StressServo};
 use crate::integrate::fire::FireParams;
 use crate::integrate::{Damping, Rotation};
@@ -26,6 +26,9 @@ pub struct Plan {
     pub skin: f64,
     /// gap-aware neighbour list (`[neighbor] gap_aware`)
     pub gap_aware: bool,
+    /// list builds between spatial reorderings of the particles (0: never; `[neighbor]
+    /// sort_every`, 0 below `sort_above` particles)
+    pub sort_every: u64,
     /// the friction of a plain run (`[friction]`), when on
     pub friction: Option<Friction>,
     /// friction during each stage (its override, else `[friction]`), one per `[[stage]]`
@@ -93,6 +96,8 @@ pub struct Target {
     pub strain_increment: f64,
     /// `fire`: iterations after which a relaxation outside the stress tolerance is cut short
     pub relax_iterations: u64,
+    /// `fire`: what a judged state under tension does
+    pub on_tension: OnTension,
 }
 
 impl Target {

@@ -272,6 +272,9 @@ pub struct QuasiStatic {
     pub stiffness: Option<f64>,
     /// strain increments made on this target
     pub increments: u32,
+    /// a judged state was under tension (`on_tension = "fire-box"`): the rest of the target
+    /// is one `fire-box` relaxation
+    pub boxed: bool,
 }
 
 impl QuasiStatic {
@@ -324,6 +327,7 @@ mod tests {
             on_budget: OnBudget::Continue,
             strain_increment: 0.01,
             relax_iterations: 100,
+            on_tension: crate::config::OnTension::FireBox,
         }
     }
 

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Format version of [`RunState`]; bumped whenever it changes.
-pub const VERSION: u32 = 11;
+pub const VERSION: u32 = 12;
 
 /// Byte lengths of the appended outputs at the checkpoint's step; a resumed run cuts them back
 /// to these so that no row appears twice.
@@ -42,6 +42,8 @@ pub struct RunState {
     pub neighbor: ListReference,
     /// neighbour builds so far
     pub neighbor_builds: u64,
+    /// the build count right after the last spatial reordering of the particles
+    pub neighbor_sorted_at: u64,
     /// energy ledger
     pub ledger: Ledger,
     /// active friction contacts in neighbour-list order

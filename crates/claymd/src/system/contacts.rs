@@ -86,6 +86,18 @@ impl ContactHistory {
             .collect()
     }
 
+    /// Renumber records after the particles were reordered (`new_index[old]` the new index):
+    /// each pair keeps i < j (a pair whose members swap roles turns its spring, ξ → −ξ, the
+    /// displacement of the first member relative to the second) and the records are put back
+    /// in list order, as [`restore`](Self::restore) wants them.
+    pub fn renumber(records: &mut [ContactRecord], new_index: &[u32]) {
+        for r in records.iter_mut() {
+            let (i, j) = (new_index[r.i as usize], new_index[r.j as usize]);
+            *r = if i < j { ContactRecord { i, j, xi: r.xi } } else { ContactRecord { i: j, j: i, xi: -r.xi } };
+        }
+        records.sort_unstable_by_key(|r| (r.i, r.j));
+    }
+
     /// Restore the springs of `records` (in list order, as [`records`](Self::records) wrote
     /// them) onto a list with the given rows; pairs no longer listed are dropped.
     pub fn restore(&mut self, records: &[ContactRecord], start: &[u32], partner: &[u32]) {
@@ -167,6 +179,16 @@ mod tests {
         back.restore(&rec, &ns, &np);
         assert_eq!(back, h);
         let _ = first;
+    }
+
+    #[test]
+    fn renumbering_keeps_i_below_j_turns_swapped_springs_and_restores_list_order() {
+        // particles 0, 1, 2 become 2, 0, 1: pair (0, 1) → (2, 0) = (0, 2) with ξ turned,
+        // pair (1, 2) → (0, 1) as it is
+        let x = DVec3::new(1.0, 2.0, 3.0);
+        let mut rec = vec![ContactRecord { i: 0, j: 1, xi: x }, ContactRecord { i: 1, j: 2, xi: 2.0 * x }];
+        ContactHistory::renumber(&mut rec, &[2, 0, 1]);
+        assert_eq!(rec, vec![ContactRecord { i: 0, j: 1, xi: 2.0 * x }, ContactRecord { i: 0, j: 2, xi: -x }]);
     }
 
     #[test]

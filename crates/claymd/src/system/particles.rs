@@ -37,6 +37,34 @@ impl Particles {
         self.id.is_empty()
     }
 
+    /// Reorder every per-particle array: the particle at `order[k]` goes to place k (`order`
+    /// a permutation of 0..N).
+    pub fn permute(&mut self, order: &[u32]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            let old = std::mem::take(v);
+            v.extend(order.iter().map(|&k| old[k as usize]));
+        }
+        apply(&mut self.id, order);
+        apply(&mut self.kind, order);
+        apply(&mut self.x, order);
+        apply(&mut self.image, order);
+        apply(&mut self.q, order);
+        apply(&mut self.v, order);
+        apply(&mut self.angmom, order);
+        apply(&mut self.f, order);
+        apply(&mut self.torque, order);
+    }
+
+    /// The indices in ascending id order, or `None` when the particles are stored so already.
+    pub fn id_order(&self) -> Option<Vec<usize>> {
+        if self.id.windows(2).all(|w| w[0] < w[1]) {
+            return None;
+        }
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.sort_unstable_by_key(|&k| self.id[k]);
+        Some(order)
+    }
+
     /// Append one particle at rest.
     pub fn push(&mut self, id: u64, kind: u32, x: DVec3, q: Quat) {
         self.id.push(id);

@@ -45,6 +45,8 @@ pub struct Restored {
     pub ledger: Ledger,
     /// totals of the last force evaluation (its virial is the servo's input)
     pub last: PairSums,
+    /// the neighbour build count right after the last spatial reordering
+    pub neighbor_sorted_at: u64,
 }
 
 /// A system with its interaction, neighbour list, contact history and integrator settings.
@@ -80,6 +82,10 @@ pub struct Simulation {
     /// FIRE scratch of the stiffness preconditioner: each particle's contact stiffness K_k
     stiffness: Vec<f64>,
     trace: Option<(usize, std::sync::Mutex<Option<TraceRecord>>)>,
+    /// list builds between spatial reorderings (0: never), and the build count right after
+    /// the last one
+    sort_every: u64,
+    sorted_at: u64,
     /// the phase timer when profiling is on, with the instant of its last lap
     profile: Option<(StepProfile, std::time::Instant)>,
 }
@@ -165,6 +171,8 @@ impl Simulation {
             omega_scratch: Vec::new(),
             stiffness: Vec::new(),
             trace: plan.output.trace.as_ref().map(|t| (t.particle, std::sync::Mutex::new(None))),
+            sort_every: plan.sort_every,
+            sorted_at: 0,
             profile: None,
         }
     }
@@ -225,15 +233,74 @@ impl Simulation {
         sim.friction_static = None;
         sim.nl.restore(saved.neighbor, &sim.system)?;
         sim.nl.builds = saved.neighbor_builds;
+        sim.sorted_at = saved.neighbor_sorted_at;
         sim.ledger = saved.ledger;
         sim.last = saved.last;
         sim.setup_done = true;
         Ok(sim)
     }
 
-    /// Set up a fresh run: build the list, reject overlaps, compute the step-0 forces.
-    pub fn setup(&mut self) -> Result<()> {
+    /// The neighbour build count right after the last spatial reordering (for checkpoints).
+    pub fn sorted_at(&self) -> u64 {
+        self.sorted_at
+    }
+
+    /// Reorder the particles in space when `sort_every` list builds have passed since the
+    /// last time (at the start of a step or FIRE iteration, when no per-step scratch is live):
+    /// every per-particle array, the contact history (renumbered), the prescribed motions, the
+    /// traced particle and FIRE's per-particle `scale` follow the permutation, and the list is
+    /// built anew. The physics is unchanged; sums over particles change their order, so results
+    /// agree with an unsorted run to round-off, not bit for bit. The decision depends only on
+    /// the build count, which checkpoints keep, so a resumed run reorders at the same steps.
+    fn sort_if_due(&mut self, scale: Option<&mut Vec<(f64, f64)>>) -> Result<()> {
+        if self.sort_every == 0 || self.nl.builds < self.sorted_at + self.sort_every {
+            return Ok(());
+        }
+        self.sort_now(scale)
+    }
+
+    /// Reorder the particles in space now and build the list (see [`sort_if_due`](Self::sort_if_due)).
+    fn sort_now(&mut self, scale: Option<&mut Vec<(f64, f64)>>) -> Result<()> {
+        let n = self.system.len();
+        let order = crate::neighbor::spatial_order(&self.system, self.nl.r_list);
+        let mut new_index = vec![0u32; n];
+        for (new, &old) in order.iter().enumerate() {
+            new_index[old as usize] = new as u32;
+        }
+        let records = (!self.contacts.is_empty()).then(|| self.contact_records());
+        self.system.particles.permute(&order);
+        if let Some(s) = scale.filter(|s| s.len() == n) {
+            let old = std::mem::take(s);
+            s.extend(order.iter().map(|&k| old[k as usize]));
+        }
+        for m in &mut self.motions {
+            m.idx.iter_mut().for_each(|k| *k = new_index[*k] as usize);
+        }
+        if let Some((k, _)) = &mut self.trace {
+            *k = new_index[*k] as usize;
+        }
         self.nl.build(&mut self.system)?;
+        if let Some(mut rec) = records {
+            ContactHistory::renumber(&mut rec, &new_index);
+            self.contacts.restore(&rec, &self.nl.start, &self.nl.partner);
+        }
+        self.sorted_at = self.nl.builds;
+        if let Some((p, _)) = &mut self.profile {
+            p.rebuilds += 1;
+        }
+        self.lap(|p| &mut p.neighbor);
+        Ok(())
+    }
+
+    /// Set up a fresh run: reorder the particles in space (when on), build the list, reject
+    /// overlaps, compute the step-0 forces.
+    pub fn setup(&mut self) -> Result<()> {
+        if self.sort_every > 0 {
+            // a fresh sample starts in space order (and with its list built)
+            self.sort_now(None)?;
+        } else {
+            self.nl.build(&mut self.system)?;
+        }
         prepare::check_overlaps(&self.system, &self.nl)?;
         if self.friction.is_some() {
             self.contacts.reset(&self.nl.start);
@@ -458,6 +525,7 @@ impl Simulation {
     /// Advance one step.
     pub fn step(&mut self) -> Result<()> {
         self.lap(|p| &mut p.check);
+        self.sort_if_due(None)?;
         self.system.step += 1;
         self.system.time = self.system.step as f64 * self.dt;
         initial_integrate(&mut self.system, self.dt, self.rotation);

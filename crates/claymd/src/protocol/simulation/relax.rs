@@ -185,6 +185,8 @@ impl Simulation {
     /// With `box_dof` the box strain of its axes relaxes with the particles (`fire-box`).
     pub fn fire_step(&mut self, st: &mut FireState, box_dof: Option<BoxDof>) -> Result<FireIteration> {
         self.check_relaxable()?;
+        self.lap(|p| &mut p.check);
+        self.sort_if_due(Some(&mut st.scale))?;
         self.system.step += 1;
         self.system.time = self.system.step as f64 * self.dt;
         let a_rim = self.mean_rim();
