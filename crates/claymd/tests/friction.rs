@@ -128,6 +128,29 @@ fn no_friction_beyond_h_f_and_the_history_is_cleared() {
 }
 
 #[test]
+fn a_spring_whose_pair_jumps_past_the_cut_off_is_erased_with_its_energy() {
+    // a stretched contact, then the upper platelet moved 0.45 µm away at once: the pair no
+    // longer interacts but stays listed (skin 1 µm, no rebuild), so the force loop must find
+    // the spring on a non-interacting pair and dissipate exactly the energy it held
+    let data = sliding_pair([1.0, 0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.0; 3], 10.21);
+    let mut sim = pair_config(&data, &["friction.h_f=0.05", "neighbor.skin=1.0"]);
+    for _ in 0..20 {
+        sim.step().unwrap();
+    }
+    let t = sim.thermo();
+    assert!(t.contacts == 1 && t.e_spring > 0.0, "a stretched contact: {} contacts, e_spring {:e}", t.contacts, t.e_spring);
+    let (w0, e0, builds) = (sim.ledger().w_friction, t.e_spring, sim.neighbor_list().builds);
+    sim.system_mut().particles.x[1].z += 0.45;
+    sim.system_mut().particles.v[1] = claymd::math::DVec3::ZERO;
+    sim.step().unwrap();
+    assert_eq!(sim.neighbor_list().builds, builds, "the pair stayed listed");
+    assert_eq!(sim.last().interacting, 0, "the pair no longer interacts");
+    assert!(sim.contact_history().springs().iter().all(|h| !h.active), "the spring is erased");
+    let dw = sim.ledger().w_friction - w0;
+    assert!((dw - e0).abs() <= 1e-12 * e0, "dissipated {dw:e} against the spring's {e0:e}");
+}
+
+#[test]
 fn friction_is_invariant_under_a_global_rotation() {
     use claymd::math::{DVec3, Quat};
     let a = 0.02f64;
