@@ -76,7 +76,7 @@ pub struct StageConfig {
     /// relaxation goes on until it is relaxed)
     #[serde(default = "default_relax_iterations")]
     pub relax_iterations: u64,
-    /// `fire` only: what a relaxed state under tension (σ < −tolerance · target: a cohesive
+    /// `fire` only: what a judged state under tension (σ < −tolerance · target: a cohesive
     /// network pulling on the box) does: hand the rest of the target to `fire-box`, or go on
     /// with compressive increments
     #[serde(default)]

@@ -91,7 +91,6 @@ enum StageEvent {
 /// The contact trace of one particle.
 struct Trace {
     writer: TraceWriter,
-    particle: usize,
     every: u64,
     x0: DVec3,
 }
@@ -189,12 +188,7 @@ impl Driver {
     /// The one constructor: open the appended outputs of `out_dir` for the plan.
     fn assemble(plan: Plan, sim: Simulation, out_dir: &Path, stage: StageState, x0: DVec3, total_steps: u64) -> Result<Driver> {
         let trace = match &plan.output.trace {
-            Some(t) => Some(Trace {
-                writer: TraceWriter::open(&out_dir.join(&t.file), crate::io::trace::COLUMNS)?,
-                particle: t.particle,
-                every: t.every,
-                x0,
-            }),
+            Some(t) => Some(Trace { writer: TraceWriter::open(&out_dir.join(&t.file), crate::io::trace::COLUMNS)?, every: t.every, x0 }),
             None => None,
         };
         let schedule = if plan.staged() {
@@ -372,9 +366,10 @@ impl Driver {
     }
 
     fn write_trace(&mut self) -> Result<()> {
-        let Some(t) = &mut self.trace else { return Ok(()) };
         let sim = &self.sim;
-        let disp = sim.system().unwrapped(sim.trace_index().unwrap_or(t.particle)) - t.x0;
+        // the simulation keeps the traced particle's index through spatial reorderings
+        let (Some(t), Some(k)) = (&mut self.trace, sim.trace_index()) else { return Ok(()) };
+        let disp = sim.system().unwrapped(k) - t.x0;
         t.writer.write(&TracePoint { time: sim.system().time, disp, contact: sim.trace_record().unwrap_or_default() })
     }
 
