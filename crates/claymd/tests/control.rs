@@ -386,3 +386,39 @@ fn fire_box_stages_relax_the_box_with_the_particles_and_resume_bitwise() {
     assert_resumes_bitwise(&lc, &dir, &a, (0.6 * total) as u64, &["curves.csv", "thermo.csv"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_fire_target_under_tension_is_handed_to_fire_box() {
+    use claymd::protocol::{RunState, StopReason};
+    use std::sync::atomic::AtomicBool;
+    // pH 4 columns: attracting stacks pull on the box at the isotropic target; with
+    // `on_tension = "fire-box"` the target goes on as one relaxation with the box, with
+    // `"increment"` it keeps taking increments at a fixed box
+    let run_at = |preset: &str, mode: &str| {
+        let o = fire_overrides("fire", 4000, &[&format!("interaction.preset=\"{preset}\""), &format!("stage[1].on_tension=\"{mode}\"")]);
+        let o: Vec<&str> = o.iter().map(String::as_str).collect();
+        let (dir, lc) = staged_columns(24, &o);
+        let prov = claymd::io::provenance::Provenance::default();
+        let mut d = lc.start(&dir.join("a"), false, &prov).unwrap();
+        let s = d.run(&AtomicBool::new(false), &mut |_, _| {}).unwrap();
+        let st = RunState::read(&dir.join("a/checkpoint.bin")).unwrap().stage.unwrap();
+        let sigma = d.sim().stress_diag();
+        let _ = std::fs::remove_dir_all(&dir);
+        (s.reason, st, sigma)
+    };
+    let run = |mode: &str| run_at("kaolinite-ph4", mode);
+    let (reason, st, sigma) = run("fire-box");
+    assert_eq!(reason, StopReason::BudgetSpent, "a small budget: the run stops inside the first target");
+    assert_eq!(st.target, 0, "still on the isotropic target");
+    assert!(st.quasi_static.boxed && st.quasi_static.increments == 0, "handed over at the first judged state: {:?}", st.quasi_static);
+    let (reason, st, sigma_i) = run("increment");
+    assert_eq!(reason, StopReason::BudgetSpent);
+    assert!(!st.quasi_static.boxed && st.quasi_static.increments > 0, "increments go on: {:?}", st.quasi_static);
+    // the compressive increments squeeze the bonded stacks far past the target
+    eprintln!("stress at the stop: {sigma:?} (fire-box), {sigma_i:?} (increments)");
+    assert!(sigma_i.z > 100.0 * 0.047, "{sigma_i:?}");
+    // the repulsive pH 8 columns never pull on the box: increments, no hand-over
+    let (reason, st, _) = run_at("kaolinite-ph8", "fire-box");
+    assert_eq!((reason, st.target), (StopReason::BudgetSpent, 0), "stopped inside the isotropic target");
+    assert!(!st.quasi_static.boxed && st.quasi_static.increments > 0, "pH 8 handed over: {:?}", st.quasi_static);
+}

@@ -171,7 +171,7 @@ impl DumpWriter {
         self.file.write_all(head.as_bytes()).map_err(io)?;
         // in id order, as the particles were numbered (they may be stored in space order)
         let order = p.id_order();
-        for k in order.unwrap_or_else(|| (0..p.len()).collect()) {
+        for k in (0..p.len()).map(|k| order.as_ref().map_or(k, |o| o[k])) {
             self.line.clear();
             for (c, col) in self.columns.iter().enumerate() {
                 if c > 0 {

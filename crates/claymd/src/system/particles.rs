@@ -3,6 +3,12 @@
 use crate::math::{DVec3, Quat};
 use serde::{Deserialize, Serialize};
 
+/// Reorder one per-particle array: the element at `order[k]` goes to place k.
+pub fn permute<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+    let old = std::mem::take(v);
+    v.extend(order.iter().map(|&k| old[k as usize]));
+}
+
 /// Structure-of-arrays particle storage. Types are 0-based internally (LAMMPS type − 1).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Particles {
@@ -40,19 +46,15 @@ impl Particles {
     /// Reorder every per-particle array: the particle at `order[k]` goes to place k (`order`
     /// a permutation of 0..N).
     pub fn permute(&mut self, order: &[u32]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
-            let old = std::mem::take(v);
-            v.extend(order.iter().map(|&k| old[k as usize]));
-        }
-        apply(&mut self.id, order);
-        apply(&mut self.kind, order);
-        apply(&mut self.x, order);
-        apply(&mut self.image, order);
-        apply(&mut self.q, order);
-        apply(&mut self.v, order);
-        apply(&mut self.angmom, order);
-        apply(&mut self.f, order);
-        apply(&mut self.torque, order);
+        permute(&mut self.id, order);
+        permute(&mut self.kind, order);
+        permute(&mut self.x, order);
+        permute(&mut self.image, order);
+        permute(&mut self.q, order);
+        permute(&mut self.v, order);
+        permute(&mut self.angmom, order);
+        permute(&mut self.f, order);
+        permute(&mut self.torque, order);
     }
 
     /// The indices in ascending id order, or `None` when the particles are stored so already.

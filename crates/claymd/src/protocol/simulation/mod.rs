@@ -270,8 +270,7 @@ impl Simulation {
         let records = (!self.contacts.is_empty()).then(|| self.contact_records());
         self.system.particles.permute(&order);
         if let Some(s) = scale.filter(|s| s.len() == n) {
-            let old = std::mem::take(s);
-            s.extend(order.iter().map(|&k| old[k as usize]));
+            crate::system::particles::permute(s, &order);
         }
         for m in &mut self.motions {
             m.idx.iter_mut().for_each(|k| *k = new_index[*k] as usize);
