@@ -165,13 +165,13 @@ pub struct CalibrateArgs {
     /// fit rule above the core
     #[arg(long, value_enum, default_value_t = Rule::BarrierMatched)]
     rule: Rule,
-    /// core rule: vertex (C¹ + vertex at --h-v-nm), depth (C¹ + DLVO primary-minimum depth) or curvature (C¹ + DLVO primary-minimum stiffness)
-    #[arg(long, value_enum, default_value_t = Core::Vertex)]
+    /// core rule: curvature (C¹ + DLVO primary-minimum stiffness, the presets' rule), vertex (C¹ + vertex at --h-v-nm) or depth (C¹ + DLVO primary-minimum depth)
+    #[arg(long, value_enum, default_value_t = Core::Curvature)]
     core: Core,
     /// start of the core and of the fitted range (nm)
     #[arg(long = "h-th-nm", default_value_t = 0.5)]
     h_th_nm: f64,
-    /// vertex of the core parabola (nm)
+    /// vertex of the core parabola (nm; --core vertex)
     #[arg(long = "h-v-nm", default_value_t = 0.357)]
     h_v_nm: f64,
     /// centre cut-off written into the parameter file (µm; gap cut-off = this − 2 µm)

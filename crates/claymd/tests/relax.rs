@@ -91,12 +91,17 @@ fn fire_brings_a_frictionless_cluster_to_rest_with_forces_and_torques_below_1e_8
 #[test]
 fn fire_relaxes_a_clay_stack_whose_soft_modes_are_slow() {
     // pH 4 face–face wells are stiff (the cores) and the sideways slide soft: FIRE goes down
-    // quickly in energy and slowly in the force ratio (measured: 1.5e-6 after 1e5 iterations)
-    for preconditioner in [Preconditioner::None, Preconditioner::Stiffness] {
+    // quickly in energy and slowly in the force ratio. With FIRE's own masses the largest
+    // step must keep a tilted platelet's rim contact in the stiff core stable in rotation:
+    // measured with the curvature-core presets, dt_max = 5 and 6 Δt converge (9.2e4 and
+    // 7.8e4 iterations), 8 and 10 Δt restart every ≈ 15 iterations and do not converge in
+    // 2e5; the stiffness preconditioner (its masses scaled for ω·dt_max ≤ 1) converges at
+    // the default 10 Δt (5.8e4)
+    for (preconditioner, dt_max) in [(Preconditioner::None, 6.0), (Preconditioner::Stiffness, 10.0)] {
         let mut sim = cluster(&stack(), &[]);
         let pe0 = sim.thermo().pe;
         let tol = RelaxTolerance { force_ratio: 1e-5, torque_ratio: 1e-5, max_iterations: 100_000 };
-        let out = sim.relax(FireParams { preconditioner, ..FireParams::default() }, tol).unwrap();
+        let out = sim.relax(FireParams { preconditioner, dt_max, ..FireParams::default() }, tol).unwrap();
         let t = sim.thermo();
         eprintln!("{preconditioner:?}: pe {pe0:e} → {:e}, {out:?}", t.pe);
         assert!(out.converged, "{out:?}");

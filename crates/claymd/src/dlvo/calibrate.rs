@@ -6,7 +6,7 @@
 //! exactly (K12 ≥ 0 enforced: the core carries the Born repulsion); δ is found by a
 //! log-grid scan refined by golden-section search (variable projection). Then σ is fixed
 //! (any σ gives the same U), γ = δ/σ, C_n = K_n/σⁿ, and the quadratic core below h_th
-//! follows the C¹ + vertex rule (or C¹ + depth).
+//! follows the C¹ + curvature rule (default; or C¹ + vertex, C¹ + depth).
 //!
 //! Results are in claymd's internal units: µm and 1e-15 J.
 
@@ -19,8 +19,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "rule", rename_all = "kebab-case")]
 pub enum CoreRule {
-    /// C¹ at h_th with the parabola's vertex at `h_v_nm` (docs/model.md#calibration step 4; default 0.357 nm,
-    /// the DLVO primary-minimum position for faces)
+    /// C¹ at h_th with the parabola's vertex at `h_v_nm` (docs/model.md#calibration step 4; usually 0.357 nm,
+    /// the DLVO primary-minimum position for faces; the presets' rule before 2026-12-18)
     Vertex {
         /// vertex position (nm)
         h_v_nm: f64,
@@ -33,7 +33,8 @@ pub enum CoreRule {
     /// vertex rule gives any of the six pairs, so the time-step bound (docs/model.md#time-step)
     /// is unchanged. With the kaolinite tables the face pairs take that largest core (their
     /// primary minima are ≈ 100× stiffer than the bound allows) and the edge pairs' cores
-    /// stiffen to their DLVO values, 50–300× the vertex rule's (docs/model.md#calibration)
+    /// stiffen to their DLVO values, 50–300× the vertex rule's (docs/model.md#calibration).
+    /// The default, and the presets' rule (docs/model.md#true-overlaps-and-the-core-rule)
     Curvature,
 }
 
@@ -70,14 +71,14 @@ pub struct CalibrationSettings {
 }
 
 impl Default for CalibrationSettings {
-    /// docs/model.md#calibration: h_th = 0.5 nm, fit to 30 nm, U_floor = 100 kT, σ = 0.01 µm, vertex at 0.357 nm.
+    /// docs/model.md#calibration: h_th = 0.5 nm, fit to 30 nm, U_floor = 100 kT, σ = 0.01 µm, the curvature core.
     fn default() -> Self {
         CalibrationSettings {
             h_th_nm: 0.5,
             h_max_nm: 30.0,
             u_floor_kt: 100.0,
             sigma_um: 0.01,
-            core: CoreRule::Vertex { h_v_nm: 0.357 },
+            core: CoreRule::Curvature,
             fit: FitRule::default(),
             eta_chi_ref: 1.0,
         }
@@ -325,9 +326,10 @@ mod tests {
     #[test]
     fn curvature_rule_stiffens_the_edge_cores_to_the_dlvo_minimum_within_the_time_step_bound() {
         let curv = CalibrationSettings { core: CoreRule::Curvature, ..Default::default() };
+        let vertex = CalibrationSettings { core: CoreRule::Vertex { h_v_nm: 0.357 }, ..Default::default() };
         for ph in [4.0, 8.0] {
             let model = DlvoModel::kaolinite(ph);
-            let (v, c) = (calibrate(&model, &CalibrationSettings::default()), calibrate(&model, &curv));
+            let (v, c) = (calibrate(&model, &vertex), calibrate(&model, &curv));
             let max = |f: &[PairFit]| f.iter().map(|f| f.params.a_q).fold(0.0, f64::max);
             assert_eq!(max(&v), max(&c), "pH {ph}: the stiffest core, hence the time-step bound, is unchanged");
             for (v, c) in v.iter().zip(&c) {
