@@ -86,8 +86,10 @@ fn default_run_is_a_compression_experiment_with_curves_figures_and_pictures() {
 
 #[test]
 fn the_built_in_default_reaches_every_target_in_equilibrium() {
-    // the whole built-in default, as `claymd run` gives it (about 2 minutes on 2 cores): every
-    // target converged, the isotropic stage at p' = 0.1 kPa, swelling on unloading
+    // the whole built-in default, as `claymd run` gives it (about 5 minutes on 2 cores): every
+    // target converged, the isotropic stage at p' = 0.1 kPa, swelling on unloading (small with
+    // the curvature-core presets, C_s = +4.6e-5, and the same on any machine: the run is
+    // bitwise deterministic; docs/model.md#numerical-convergence on its scatter)
     let dir = temp_dir("default-full");
     let o = claymd(&["run", "--quiet"], &dir);
     assert!(o.status.success(), "{}", stderr(&o));
