@@ -71,6 +71,21 @@ pub trait PairInteraction: Sync {
 
     /// Energy, force and torques of a pair, or `None` when it is beyond the cut-off.
     fn pair(&self, kind_i: u32, kind_j: u32, si: &Self::Site, sj: &Self::Site, r: DVec3) -> Option<PairTerms>;
+
+    /// A cheap exact test run inline by the force loop before [`PairInteraction::pair`]:
+    /// `false` only where `pair` would return `None` (r = x_j − x_i, `rsq` = |r|²). The
+    /// default keeps every pair.
+    #[inline(always)]
+    fn may_interact(&self, _kind_i: u32, _kind_j: u32, _si: &Self::Site, _sj: &Self::Site, _r: DVec3, _rsq: f64) -> bool {
+        true
+    }
+
+    /// [`PairInteraction::pair`] for a pair that passed [`PairInteraction::may_interact`]
+    /// (an implementation may skip the tests already made there); the same result.
+    #[inline]
+    fn pair_screened(&self, kind_i: u32, kind_j: u32, si: &Self::Site, sj: &Self::Site, r: DVec3) -> Option<PairTerms> {
+        self.pair(kind_i, kind_j, si, sj, r)
+    }
 }
 
 /// Totals of one force evaluation.
@@ -257,7 +272,9 @@ fn first_pass<I: PairInteraction>(
             let j = c.nl.partner[k] as usize;
             let r = c.sys.domain.minimum_image(p.x[j] - xi);
             let slot = &mut slots[k - base];
-            let pair = c.inter.pair(ki, p.kind[j], si, &c.sites[j], r);
+            let (kj, sj) = (p.kind[j], &c.sites[j]);
+            let pair =
+                if c.inter.may_interact(ki, kj, si, sj, r, r.length_squared()) { c.inter.pair_screened(ki, kj, si, sj, r) } else { None };
             // a pair that does not interact can only hold a spring if its row has contacts:
             // rows without any skip the history entirely (no memory traffic per listed pair)
             if let (Some(fs), None, true) = (c.friction, &pair, row_had_contacts) {

@@ -82,6 +82,9 @@ pub struct Clay {
     lshape: Vec<f64>,
     /// gap cut-off r_c − d_e per type pair
     gap_cut: Vec<f64>,
+    /// (a², c² − a²) per type when every type is a body of revolution about its normal
+    /// (semi-axes a = b), for the screen's closed form; `None` otherwise
+    axial: Option<Vec<(f64, f64)>>,
     well: DVec3,
 }
 
@@ -137,6 +140,7 @@ impl Clay {
             shape2: radii.iter().map(|r| *r * *r).collect(),
             lshape: radii.iter().map(|r| (r.x * r.y + r.z * r.z) * (r.x * r.y).sqrt()).collect(),
             gap_cut,
+            axial: radii.iter().all(|r| r.x == r.y).then(|| radii.iter().map(|r| (r.x * r.x, r.z * r.z - r.x * r.x)).collect()),
             well: DVec3::new(p.face_wells.x.powf(-1.0 / mu), p.face_wells.y.powf(-1.0 / mu), p.face_wells.z.powf(-1.0 / mu)),
             p,
         }
@@ -280,23 +284,51 @@ impl PairInteraction for Clay {
 
     #[inline]
     fn pair(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3) -> Option<PairTerms> {
-        let rsq = r.length_squared();
-        if rsq >= self.cutsq {
+        if !self.may_interact(ki, kj, si, sj, r, r.length_squared()) {
             return None;
         }
-        // screen on the exact Berne–Pechukas gap, without divisions: with κ·r = rᵀadj(G)r/det G
-        // and σ₁₂² = 2r²/(κ·r), h = r − σ₁₂ > h_c ⟺ (r − h_c)² rᵀadj(G)r > 2r² det G (r > h_c).
-        // Exact (not a heuristic bound), so no interacting pair is ever skipped.
+        self.pair_screened(ki, kj, si, sj, r)
+    }
+
+    /// The centre cut-off, then the exact Berne–Pechukas gap without divisions: with
+    /// κ·r = rᵀadj(G)r / det G and σ₁₂² = 2r²/(κ·r),
+    /// h = r − σ₁₂ > h_c ⟺ (r − h_c)² rᵀadj(G)r > 2r² det G (r > h_c).
+    /// Exact (not a heuristic bound), so no interacting pair is ever skipped. For bodies of
+    /// revolution, G = αI + δ_i n_i n_iᵀ + δ_j n_j n_jᵀ (α = a_i² + a_j², δ = c² − a²) and,
+    /// with p = n_i·r, q = n_j·r, c = n_i·n_j and E = (α + δ_i)(α + δ_j) − δ_iδ_j c²,
+    /// det G = αE and rᵀadj(G)r = E r² − δ_i(α + δ_j)p² − δ_j(α + δ_i)q² + 2cδ_iδ_j pq
+    /// (docs/model.md#neighbour-list): three dot products instead of the 3×3 cofactors.
+    #[inline(always)]
+    fn may_interact(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3, rsq: f64) -> bool {
+        if rsq >= self.cutsq {
+            return false;
+        }
+        if self.p.gap != GapModel::BernePechukas {
+            return true;
+        }
         let gc = self.gap_cutoff(ki, kj);
         let rl = rsq.sqrt();
-        if rl > gc && self.p.gap == GapModel::BernePechukas {
-            let (q, det) = si.g.add(&sj.g).adj_form_det(r);
-            let d = rl - gc;
-            if d * d * q > 2.0 * rsq * det {
-                return None;
-            }
+        if rl <= gc {
+            return true;
         }
-        self.evaluate(ki, kj, si, sj, r, gc).map(|(t, _)| t)
+        let (q, det) = match &self.axial {
+            Some(ax) => {
+                let ((ai, di), (aj, dj)) = (ax[ki as usize], ax[kj as usize]);
+                let alpha = ai + aj;
+                let (p, q, c) = (si.n.dot(r), sj.n.dot(r), si.n.dot(sj.n));
+                let (ei, ej, dd) = (alpha + di, alpha + dj, di * dj);
+                let e = ei * ej - dd * c * c;
+                (e * rsq - di * ej * p * p - dj * ei * q * q + 2.0 * c * dd * p * q, alpha * e)
+            }
+            None => si.g.add(&sj.g).adj_form_det(r),
+        };
+        let d = rl - gc;
+        d * d * q <= 2.0 * rsq * det
+    }
+
+    #[inline]
+    fn pair_screened(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3) -> Option<PairTerms> {
+        self.evaluate(ki, kj, si, sj, r, self.gap_cutoff(ki, kj)).map(|(t, _)| t)
     }
 }
 
@@ -308,7 +340,9 @@ mod tests {
 
     #[test]
     fn division_free_screen_agrees_with_the_gap_cutoff() {
-        // the screen must reject exactly the pairs whose Berne–Pechukas gap exceeds h_c
+        // the screen must reject exactly the pairs whose Berne–Pechukas gap exceeds h_c: the
+        // closed form for bodies of revolution (one type, two types of different size) and
+        // the cofactor form for a biaxial shape
         let radial =
             [RadialParams { gamma_sb: 1.0, sigma: 0.01, c12: 0.0, c6: 1.0, c3: 1.0, h_th: 0.0005, a_q: 1e6, b_q: -1e3, c_q: -1.0 }; 6];
         let p = ClayParams {
@@ -322,23 +356,32 @@ mod tests {
             gap: GapModel::BernePechukas,
             h_assoc: 0.02,
         };
-        let c = Clay::new(p, &[DVec3::new(1.0, 1.0, 0.1)]);
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-        let mut kept = 0;
-        for _ in 0..20000 {
-            let q = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus| {
-                Quat::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
-            };
-            let (si, sj) = (c.site(0, q(&mut rng)), c.site(0, q(&mut rng)));
-            let r = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5) * 4.4;
-            if r.length() >= 2.25 || r.length() < 0.05 {
-                continue;
+        let shapes: [&[DVec3]; 3] =
+            [&[DVec3::new(1.0, 1.0, 0.1)], &[DVec3::new(1.0, 1.0, 0.1), DVec3::new(0.6, 0.6, 0.15)], &[DVec3::new(1.0, 0.8, 0.1)]];
+        for (case, radii) in shapes.into_iter().enumerate() {
+            let c = Clay::new(p.clone(), radii);
+            assert_eq!(c.axial.is_some(), case < 2, "closed form for bodies of revolution only");
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+            let (mut kept, mut near) = (0, 0);
+            for _ in 0..40000 {
+                let q = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus| {
+                    Quat::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
+                };
+                let (ki, kj) = (rng.gen_range(0..radii.len()) as u32, rng.gen_range(0..radii.len()) as u32);
+                let (si, sj) = (c.site(ki, q(&mut rng)), c.site(kj, q(&mut rng)));
+                let r = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5) * 4.4;
+                if r.length() >= 2.25 || r.length() < 0.05 {
+                    continue;
+                }
+                let gc = c.gap_cutoff(ki, kj);
+                let full = c.evaluate(ki, kj, &si, &sj, r, gc);
+                let screened = c.pair(ki, kj, &si, &sj, r);
+                assert_eq!(full.is_some(), screened.is_some(), "screen and gap cut-off disagree at r = {r:?} (case {case})");
+                kept += usize::from(full.is_some());
+                let h = BpGeometry::new(&si.g, &sj.g, r).gap();
+                near += usize::from((h - gc).abs() < 0.05);
             }
-            let full = c.evaluate(0, 0, &si, &sj, r, c.gap_cutoff(0, 0));
-            let screened = c.pair(0, 0, &si, &sj, r);
-            assert_eq!(full.is_some(), screened.is_some(), "screen and gap cut-off disagree at r = {r:?}");
-            kept += usize::from(full.is_some());
+            assert!(kept > 100 && near > 100, "some pairs interact, some lie near the gap cut-off (case {case}: {kept}, {near})");
         }
-        assert!(kept > 100, "some pairs interact");
     }
 }
