@@ -139,6 +139,9 @@ pub struct ForceWork<S> {
     /// per-pair normal stiffness of the last [`pair_stiffness`]
     pub pair_k: Vec<f64>,
     slots: Vec<Slot>,
+    /// per listed pair: the index of its slot where it interacted in the last evaluation,
+    /// else `u32::MAX` (each leaf of the pair loop packs its slots at the start of its range)
+    slot_of: Vec<u32>,
     own: Vec<(DVec3, DVec3)>,
     /// wall time of the loop's three phases when profiling is on (see [`ForcePhases`])
     pub phases: Option<ForcePhases>,
@@ -245,6 +248,7 @@ fn first_pass<I: PairInteraction>(
     lo: usize,
     hi: usize,
     slots: &mut [Slot],
+    slot_of: &mut [u32],
     own: &mut [(DVec3, DVec3)],
     hist: &mut [Spring],
     rows: &mut [u32],
@@ -253,14 +257,16 @@ fn first_pass<I: PairInteraction>(
         let mid = lo + (hi - lo) / 2;
         let split = (c.nl.start[mid] - c.nl.start[lo]) as usize;
         let (sa, sb) = slots.split_at_mut(split);
+        let (la, lb) = slot_of.split_at_mut(split);
         let (oa, ob) = own.split_at_mut(mid - lo);
         let (ha, hb) = if hist.is_empty() { (&mut [][..], &mut [][..]) } else { hist.split_at_mut(split) };
         let (ra, rb) = if rows.is_empty() { (&mut [][..], &mut [][..]) } else { rows.split_at_mut(mid - lo) };
-        let (a, b) = rayon::join(|| first_pass(c, lo, mid, sa, oa, ha, ra), || first_pass(c, mid, hi, sb, ob, hb, rb));
+        let (a, b) = rayon::join(|| first_pass(c, lo, mid, sa, la, oa, ha, ra), || first_pass(c, mid, hi, sb, lb, ob, hb, rb));
         return a + b;
     }
     let p = &c.sys.particles;
     let base = c.nl.start[lo] as usize;
+    let mut packed = 0usize;
     let mut sums = PairSums::default();
     for i in lo..hi {
         let (xi, ki, si) = (p.x[i], p.kind[i], &c.sites[i]);
@@ -271,7 +277,6 @@ fn first_pass<I: PairInteraction>(
         for k in c.nl.start[i] as usize..c.nl.start[i + 1] as usize {
             let j = c.nl.partner[k] as usize;
             let r = c.sys.domain.minimum_image(p.x[j] - xi);
-            let slot = &mut slots[k - base];
             let (kj, sj) = (p.kind[j], &c.sites[j]);
             let pair =
                 if c.inter.may_interact(ki, kj, si, sj, r, r.length_squared()) { c.inter.pair_screened(ki, kj, si, sj, r) } else { None };
@@ -294,7 +299,9 @@ fn first_pass<I: PairInteraction>(
                     }
                     fi += t.force_i;
                     ti += t.torque_i;
-                    *slot = Slot { f: t.force_i, tj: t.torque_j };
+                    slots[packed] = Slot { f: t.force_i, tj: t.torque_j };
+                    slot_of[k - base] = (base + packed) as u32;
+                    packed += 1;
                     sums.energy += t.energy;
                     let d = -r;
                     for a in 0..3 {
@@ -311,7 +318,7 @@ fn first_pass<I: PairInteraction>(
                         sums.assoc[a] += t.assoc[a];
                     }
                 }
-                None => *slot = Slot::default(),
+                None => slot_of[k - base] = u32::MAX,
             }
         }
         own[i - lo] = (fi, ti);
@@ -344,6 +351,7 @@ pub fn compute_forces<I: PairInteraction>(
     }
     let t_sites = clock.map(|c| c.elapsed().as_secs_f64());
     work.slots.resize(nl.pairs(), Slot::default());
+    work.slot_of.resize(nl.pairs(), u32::MAX);
     work.own.resize(n, (DVec3::ZERO, DVec3::ZERO));
     let sums = {
         let (fs, hist, rows) = match friction {
@@ -359,20 +367,24 @@ pub fn compute_forces<I: PairInteraction>(
         if n == 0 {
             PairSums::default()
         } else {
-            first_pass(&c, 0, n, &mut work.slots, &mut work.own, hist, rows)
+            first_pass(&c, 0, n, &mut work.slots, &mut work.slot_of, &mut work.own, hist, rows)
         }
     };
     let t_pairs = clock.map(|c| c.elapsed().as_secs_f64());
     let slots = &work.slots;
+    let slot_of = &work.slot_of;
     let own = &work.own;
     let p = &mut sys.particles;
     p.f.par_iter_mut().zip(p.torque.par_iter_mut()).enumerate().with_min_len(crate::PARTICLES_PER_TASK).for_each(|(j, (f, t))| {
         let mut fj = DVec3::ZERO;
         let mut tj = DVec3::ZERO;
         for &k in &nl.as_second[nl.second_start[j] as usize..nl.second_start[j + 1] as usize] {
-            let s = &slots[k as usize];
-            fj -= s.f;
-            tj += s.tj;
+            let m = slot_of[k as usize];
+            if m != u32::MAX {
+                let s = &slots[m as usize];
+                fj -= s.f;
+                tj += s.tj;
+            }
         }
         *f = fj + own[j].0;
         *t = tj + own[j].1;
