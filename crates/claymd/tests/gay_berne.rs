@@ -88,8 +88,8 @@ fn random_pair(gb: &GayBerne, rng: &mut Xoshiro256PlusPlus) -> (Quat, Quat, DVec
         let qi = random_quat(rng);
         let qj = random_quat(rng);
         let dir = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize();
-        let si = gb.site(0, qi);
-        let sj = gb.site(0, qj);
+        let si = gb.full_site(0, qi);
+        let sj = gb.full_site(0, qj);
         let dist = 0.3 + 2.0 * rng.gen::<f64>();
         let r = dir * dist;
         let h = claymd::interaction::gay_berne::bp_gap(&si.g, &sj.g, r);

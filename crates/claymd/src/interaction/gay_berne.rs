@@ -47,6 +47,10 @@ pub struct GayBerne {
     shape2: Vec<DVec3>,
     lshape: Vec<f64>,
     well: Vec<DVec3>,
+    /// per type (a², c² − a², β, γ) with G_k = a²I + (c² − a²) n nᵀ and B_k = βI + γ n nᵀ
+    /// when every type is a body of revolution about body z in shape and wells (a = b,
+    /// ε_a = ε_b), for the closed-form kernel; `None` otherwise
+    axial: Option<Vec<[f64; 4]>>,
 }
 
 /// Rotated shape and well matrices of one particle: G_k = A_kᵀS_k²A_k, B_k = A_kᵀE_kA_k.
@@ -56,6 +60,8 @@ pub struct GbSite {
     pub g: Sym3,
     /// well matrix B_k
     pub b: Sym3,
+    /// body z axis in the lab frame (the symmetry axis of a body of revolution)
+    pub n: DVec3,
 }
 
 impl GayBerne {
@@ -85,6 +91,18 @@ impl GayBerne {
     pub fn new_general(gamma: f64, upsilon: f64, mu: f64, cutoff: f64, types: &[GbType], coeff: Vec<GbPairCoeff>) -> Self {
         let ntypes = types.len();
         assert_eq!(coeff.len(), ntypes * ntypes, "full symmetric coefficient table");
+        let well: Vec<DVec3> =
+            types.iter().map(|t| DVec3::new(t.wells.x.powf(-1.0 / mu), t.wells.y.powf(-1.0 / mu), t.wells.z.powf(-1.0 / mu))).collect();
+        let axial = types.iter().zip(&well).all(|(t, w)| t.radii.x == t.radii.y && w.x == w.y).then(|| {
+            types
+                .iter()
+                .zip(&well)
+                .map(|(t, w)| {
+                    let a2 = t.radii.x * t.radii.x;
+                    [a2, t.radii.z * t.radii.z - a2, w.x, w.z - w.x]
+                })
+                .collect()
+        });
         GayBerne {
             gamma,
             upsilon,
@@ -95,16 +113,116 @@ impl GayBerne {
             coeff,
             shape2: types.iter().map(|t| t.radii * t.radii).collect(),
             lshape: types.iter().map(|t| (t.radii.x * t.radii.y + t.radii.z * t.radii.z) * (t.radii.x * t.radii.y).sqrt()).collect(),
-            well: types
-                .iter()
-                .map(|t| DVec3::new(t.wells.x.powf(-1.0 / mu), t.wells.y.powf(-1.0 / mu), t.wells.z.powf(-1.0 / mu)))
-                .collect(),
+            well,
+            axial,
         }
     }
 
-    /// Full evaluation of one pair (no cut-off test).
+    /// Full evaluation of one pair (no cut-off test): the closed form for bodies of
+    /// revolution ([`GayBerne::evaluate_axial`]) where it applies, else the general matrices.
     #[inline(always)]
     pub fn evaluate(&self, ki: u32, kj: u32, si: &GbSite, sj: &GbSite, r: DVec3) -> PairTerms {
+        match &self.axial {
+            Some(ax) => self.evaluate_axial(ki, kj, ax[ki as usize], ax[kj as usize], si, sj, r),
+            None => self.evaluate_general(ki, kj, si, sj, r),
+        }
+    }
+
+    /// The pair for bodies of revolution, in closed form (docs/model.md#gay-berne): with
+    /// G = αI + δ_i n_in_iᵀ + δ_j n_jn_jᵀ (α = a_i² + a_j², δ = c² − a²), c = n_i·n_j and
+    /// E = (α + δ_i)(α + δ_j) − δ_iδ_j c², det G = αE and, for any v with p = n_i·v, q = n_j·v,
+    /// G⁻¹v = (v − λ_i n_i − λ_j n_j)/α, λ_i = δ_i((α + δ_j)p − cδ_j q)/E,
+    /// λ_j = δ_j((α + δ_i)q − cδ_i p)/E; B likewise with β, γ. Then
+    /// κ × G_kκ = δ_k(n_k·κ) κ × n_k, ι × B_kι = γ_k(n_k·ι) ι × n_k and the η torque's
+    /// ax(G_kG⁻¹ − G⁻¹G_k) = ±δ_iδ_j c (n_i × n_j)/E (+ for i, − for j). Equal to
+    /// [`GayBerne::evaluate_general`] to round-off (tested).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn evaluate_axial(&self, ki: u32, kj: u32, ai: [f64; 4], aj: [f64; 4], si: &GbSite, sj: &GbSite, r: DVec3) -> PairTerms {
+        let c = self.coeff[ki as usize * self.ntypes + kj as usize];
+        let (ni, nj) = (si.n, sj.n);
+        let rsq = r.length_squared();
+        let rl = rsq.sqrt();
+        let rinv = 1.0 / rl;
+        let rhat = r * rinv;
+        let cij = ni.dot(nj);
+        // M⁻¹v for M = αI + d_i n_in_iᵀ + d_j n_jn_jᵀ, and det M
+        // (M⁻¹v, 1/det M)
+        let solve = |alpha: f64, di: f64, dj: f64, v: DVec3| -> (DVec3, f64) {
+            let (ei, ej, dd) = (alpha + di, alpha + dj, di * dj);
+            let e = ei * ej - dd * cij * cij;
+            let (p, q) = (ni.dot(v), nj.dot(v));
+            let ie = 1.0 / e;
+            let ia = 1.0 / alpha;
+            let li = di * (ej * p - cij * dj * q) * ie;
+            let lj = dj * (ei * q - cij * di * p) * ie;
+            ((v - li * ni - lj * nj) * ia, ie * ia)
+        };
+        let (kappa, inv_det_g) = solve(ai[0] + aj[0], ai[1], aj[1], r);
+        let sigma12 = 1.0 / (0.5 * kappa.dot(rhat) * rinv).sqrt();
+        let h = rl - sigma12;
+
+        // radial part
+        let varrho = c.sigma / (h + self.gamma * c.sigma);
+        let v3 = varrho * varrho * varrho;
+        let v6 = v3 * v3;
+        let v12 = v6 * v6;
+        let u_r = 4.0 * c.epsilon * (v12 - v6);
+        let minus_dur_dh = 24.0 * c.epsilon * (2.0 * v12 - v6) * varrho / c.sigma;
+
+        // η (no r dependence)
+        let eta_base = 2.0 * self.lshape[ki as usize] * self.lshape[kj as usize] * inv_det_g;
+        let eta = if self.upsilon == 0.0 {
+            1.0
+        } else if self.upsilon == 1.0 {
+            eta_base.sqrt()
+        } else if self.upsilon == 2.0 {
+            eta_base
+        } else {
+            eta_base.powf(0.5 * self.upsilon)
+        };
+
+        // χ
+        let (iota, _) = solve(ai[2] + aj[2], ai[3], aj[3], r);
+        let chi_base = 2.0 * iota.dot(rhat) * rinv;
+        let rinv2 = rinv * rinv;
+        let (chi, dchi_pref) = if self.mu == 1.0 {
+            (chi_base, 4.0 * rinv2)
+        } else {
+            let chi = chi_base.powf(self.mu);
+            (chi, 4.0 * self.mu * chi_base.powf(self.mu - 1.0) * rinv2)
+        };
+
+        let hs = sigma12 * sigma12 * sigma12 * 0.5 * rinv2;
+        let dh_dr = rhat + hs * (kappa - kappa.dot(rhat) * rhat);
+        let dchi_dr = dchi_pref * (iota - iota.dot(rhat) * rhat);
+        let ec = eta * chi;
+        let force_i = -ec * minus_dur_dh * dh_dr + eta * u_r * dchi_dr;
+
+        // the η torque's axial vectors ±δ_iδ_j c (n_i × n_j)/E (1/E = α/det G), scaled by υη
+        let deta = if self.upsilon == 0.0 {
+            DVec3::ZERO
+        } else {
+            (self.upsilon * eta * ai[1] * aj[1] * cij * (ai[0] + aj[0]) * inv_det_g) * ni.cross(nj)
+        };
+        let torque = |n: DVec3, delta: f64, gamma: f64, deta: DVec3| -> DVec3 {
+            let dh = (hs * delta * n.dot(kappa)) * kappa.cross(n);
+            let dchi = (dchi_pref * gamma * n.dot(iota)) * iota.cross(n);
+            ec * minus_dur_dh * dh - u_r * eta * dchi - u_r * chi * deta
+        };
+        PairTerms {
+            energy: u_r * ec,
+            force_i,
+            torque_i: torque(ni, ai[1], ai[3], deta),
+            torque_j: torque(nj, aj[1], aj[3], -deta),
+            assoc: [0.0; 3],
+            contact: None,
+        }
+    }
+
+    /// Full evaluation of one pair with the general shape and well matrices (no cut-off test).
+    #[inline(always)]
+    pub fn evaluate_general(&self, ki: u32, kj: u32, si: &GbSite, sj: &GbSite, r: DVec3) -> PairTerms {
         let c = self.coeff[ki as usize * self.ntypes + kj as usize];
         // distance of closest approach
         let BpGeometry { rsq, r: _, rinv, rhat, ginv, det_g, kappa, sigma12 } = BpGeometry::new(&si.g, &sj.g, r);
@@ -163,6 +281,12 @@ impl GayBerne {
         PairTerms { energy: u_r * ec, force_i, torque_i: torque(si), torque_j: torque(sj), assoc: [0.0; 3], contact: None }
     }
 
+    /// The site with its matrices G_k, B_k and axis n_k, whichever kernel applies.
+    pub fn full_site(&self, kind: u32, q: Quat) -> GbSite {
+        let r = q.to_mat();
+        GbSite { g: Sym3::rotate_diag(&r, self.shape2[kind as usize]), b: Sym3::rotate_diag(&r, self.well[kind as usize]), n: r.z_axis }
+    }
+
     /// Centre–centre cut-off (µm).
     pub fn cutoff_distance(&self) -> f64 {
         self.cutoff
@@ -176,10 +300,14 @@ impl PairInteraction for GayBerne {
         self.cutoff
     }
 
+    /// The rotated matrices and axis; with the closed form only the axis n, which is all it
+    /// reads (the matrices are left zero).
     #[inline]
     fn site(&self, kind: u32, q: Quat) -> GbSite {
-        let r = q.to_mat();
-        GbSite { g: Sym3::rotate_diag(&r, self.shape2[kind as usize]), b: Sym3::rotate_diag(&r, self.well[kind as usize]) }
+        if self.axial.is_some() {
+            return GbSite { n: q.to_mat().z_axis, ..GbSite::default() };
+        }
+        self.full_site(kind, q)
     }
 
     #[inline]
@@ -194,4 +322,63 @@ impl PairInteraction for GayBerne {
 /// Berne–Pechukas gap h = r − σ₁₂ between two ellipsoids (docs/model.md#berne-pechukas-geometry), µm.
 pub fn bp_gap(gi: &Sym3, gj: &Sym3, r: DVec3) -> f64 {
     BpGeometry::new(gi, gj, r).gap()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn closed_form_for_bodies_of_revolution_equals_the_general_matrices() {
+        // two types of different size and wells (discs and a thicker lens), several η and χ
+        // exponents; every pair inside the cut-off at random separations and orientations
+        let types = [
+            GbType { radii: DVec3::new(1.0, 1.0, 0.1), wells: DVec3::new(0.2, 0.2, 1.0) },
+            GbType { radii: DVec3::new(0.6, 0.6, 0.25), wells: DVec3::new(0.5, 0.5, 1.3) },
+        ];
+        let coeff = vec![
+            GbPairCoeff { epsilon: 1.0, sigma: 0.2 },
+            GbPairCoeff { epsilon: 0.8, sigma: 0.25 },
+            GbPairCoeff { epsilon: 0.8, sigma: 0.25 },
+            GbPairCoeff { epsilon: 1.2, sigma: 0.3 },
+        ];
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let q = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus| {
+            Quat::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
+        };
+        let mut compared = 0;
+        for (upsilon, mu) in [(1.0, 1.0), (2.0, 1.7), (1.3, 0.8), (0.0, 1.0)] {
+            let gb = GayBerne::new(1.0, upsilon, mu, 2.5, &types, coeff.clone()).unwrap();
+            assert!(gb.axial.is_some(), "bodies of revolution");
+            for _ in 0..2000 {
+                let (ki, kj) = (rng.gen_range(0..2u32), rng.gen_range(0..2u32));
+                let (qi, qj) = (q(&mut rng), q(&mut rng));
+                let (si, sj) = (gb.full_site(ki, qi), gb.full_site(kj, qj));
+                let r = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
+                    * (0.3 + 2.0 * rng.gen::<f64>());
+                // what the force loop evaluates (the axis-only sites of `site`, the closed form)
+                // against the matrices
+                let a = gb.evaluate(ki, kj, &gb.site(ki, qi), &gb.site(kj, qj), r);
+                let g = gb.evaluate_general(ki, kj, &si, &sj, r);
+                // away from the pole of ϱ = σ/(h + γσ), where round-off is amplified without bound
+                let sigma = coeff[(ki * 2 + kj) as usize].sigma;
+                if bp_gap(&si.g, &sj.g, r) < -0.5 * sigma {
+                    continue;
+                }
+                let scale = g.force_i.length().max(g.torque_i.length()).max(g.torque_j.length()).max(1e-300);
+                assert!((a.energy - g.energy).abs() <= 1e-11 * g.energy.abs().max(1e-300), "energy {} vs {}", a.energy, g.energy);
+                for (x, y) in [(a.force_i, g.force_i), (a.torque_i, g.torque_i), (a.torque_j, g.torque_j)] {
+                    assert!((x - y).length() <= 1e-11 * scale, "{x:?} vs {y:?} (υ {upsilon}, μ {mu}, types {ki} {kj})");
+                }
+                compared += 1;
+            }
+        }
+        assert!(compared > 4000, "{compared} pairs compared");
+        // a biaxial type (or unequal in-plane wells) keeps the general matrices
+        let tri = [GbType { radii: DVec3::new(1.0, 0.6, 0.1), wells: DVec3::new(0.2, 0.2, 1.0) }];
+        assert!(GayBerne::new(1.0, 1.0, 1.0, 2.5, &tri, vec![coeff[0]]).unwrap().axial.is_none());
+        let wells = [GbType { radii: DVec3::new(1.0, 1.0, 0.1), wells: DVec3::new(0.2, 0.3, 1.0) }];
+        assert!(GayBerne::new(1.0, 1.0, 1.0, 2.5, &wells, vec![coeff[0]]).unwrap().axial.is_none());
+    }
 }
