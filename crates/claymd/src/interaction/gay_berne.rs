@@ -118,6 +118,40 @@ impl GayBerne {
         }
     }
 
+    /// U_r = 4ε(ϱ¹² − ϱ⁶) and −dU_r/dh at gap h, ϱ = σ/(h + γσ).
+    #[inline(always)]
+    fn radial(&self, c: GbPairCoeff, h: f64) -> (f64, f64) {
+        let varrho = c.sigma / (h + self.gamma * c.sigma);
+        let v3 = varrho * varrho * varrho;
+        let v6 = v3 * v3;
+        let v12 = v6 * v6;
+        (4.0 * c.epsilon * (v12 - v6), 24.0 * c.epsilon * (2.0 * v12 - v6) * varrho / c.sigma)
+    }
+
+    /// η = base^(υ/2), with the exponents of the common cases exact.
+    #[inline(always)]
+    fn eta(&self, base: f64) -> f64 {
+        if self.upsilon == 0.0 {
+            1.0
+        } else if self.upsilon == 1.0 {
+            base.sqrt()
+        } else if self.upsilon == 2.0 {
+            base
+        } else {
+            base.powf(0.5 * self.upsilon)
+        }
+    }
+
+    /// χ = base^μ and 4μ base^(μ−1) (the factor of ∂χ/∂r before 1/r²).
+    #[inline(always)]
+    fn chi(&self, base: f64) -> (f64, f64) {
+        if self.mu == 1.0 {
+            (base, 4.0)
+        } else {
+            (base.powf(self.mu), 4.0 * self.mu * base.powf(self.mu - 1.0))
+        }
+    }
+
     /// Full evaluation of one pair (no cut-off test): the closed form for bodies of
     /// revolution ([`GayBerne::evaluate_axial`]) where it applies, else the general matrices.
     #[inline(always)]
@@ -163,35 +197,18 @@ impl GayBerne {
         let h = rl - sigma12;
 
         // radial part
-        let varrho = c.sigma / (h + self.gamma * c.sigma);
-        let v3 = varrho * varrho * varrho;
-        let v6 = v3 * v3;
-        let v12 = v6 * v6;
-        let u_r = 4.0 * c.epsilon * (v12 - v6);
-        let minus_dur_dh = 24.0 * c.epsilon * (2.0 * v12 - v6) * varrho / c.sigma;
+        let (u_r, minus_dur_dh) = self.radial(c, h);
 
         // η (no r dependence)
         let eta_base = 2.0 * self.lshape[ki as usize] * self.lshape[kj as usize] * inv_det_g;
-        let eta = if self.upsilon == 0.0 {
-            1.0
-        } else if self.upsilon == 1.0 {
-            eta_base.sqrt()
-        } else if self.upsilon == 2.0 {
-            eta_base
-        } else {
-            eta_base.powf(0.5 * self.upsilon)
-        };
+        let eta = self.eta(eta_base);
 
         // χ
         let (iota, _) = solve(ai[2] + aj[2], ai[3], aj[3], r);
         let chi_base = 2.0 * iota.dot(rhat) * rinv;
         let rinv2 = rinv * rinv;
-        let (chi, dchi_pref) = if self.mu == 1.0 {
-            (chi_base, 4.0 * rinv2)
-        } else {
-            let chi = chi_base.powf(self.mu);
-            (chi, 4.0 * self.mu * chi_base.powf(self.mu - 1.0) * rinv2)
-        };
+        let (chi, dchi) = self.chi(chi_base);
+        let dchi_pref = dchi * rinv2;
 
         let hs = sigma12 * sigma12 * sigma12 * 0.5 * rinv2;
         let dh_dr = rhat + hs * (kappa - kappa.dot(rhat) * rhat);
@@ -229,36 +246,19 @@ impl GayBerne {
         let h = rsq.sqrt() - sigma12;
 
         // radial part
-        let varrho = c.sigma / (h + self.gamma * c.sigma);
-        let v3 = varrho * varrho * varrho;
-        let v6 = v3 * v3;
-        let v12 = v6 * v6;
-        let u_r = 4.0 * c.epsilon * (v12 - v6);
-        let minus_dur_dh = 24.0 * c.epsilon * (2.0 * v12 - v6) * varrho / c.sigma;
+        let (u_r, minus_dur_dh) = self.radial(c, h);
 
         // η (no r dependence)
         let eta_base = 2.0 * self.lshape[ki as usize] * self.lshape[kj as usize] / det_g;
-        let eta = if self.upsilon == 0.0 {
-            1.0
-        } else if self.upsilon == 1.0 {
-            eta_base.sqrt()
-        } else if self.upsilon == 2.0 {
-            eta_base
-        } else {
-            eta_base.powf(0.5 * self.upsilon)
-        };
+        let eta = self.eta(eta_base);
 
         // χ
         let b12 = si.b.add(&sj.b);
         let (binv, _) = b12.inverse_det();
         let iota = binv.mul_vec(r);
         let chi_base = 2.0 * iota.dot(rhat) * rinv;
-        let (chi, dchi_pref) = if self.mu == 1.0 {
-            (chi_base, 4.0 / rsq)
-        } else {
-            let chi = chi_base.powf(self.mu);
-            (chi, 4.0 * self.mu * chi_base.powf(self.mu - 1.0) / rsq)
-        };
+        let (chi, dchi) = self.chi(chi_base);
+        let dchi_pref = dchi / rsq;
 
         // ∂h/∂r = r̂ + (σ12³/2r²)(κ − (κ·r̂)r̂), ∂χ/∂r = (4μχ^((μ−1)/μ)/r²)(ι − (ι·r̂)r̂)
         let hs = sigma12 * sigma12 * sigma12 * 0.5 / rsq;
