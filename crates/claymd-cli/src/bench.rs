@@ -2,7 +2,7 @@
 //! clay column sample, with the memory, the neighbour build time and (with `--profile`) the
 //! time per phase of a step.
 
-use claymd::bench::{clay_dense_ordered, clay_layout, gb_disc, gb_side};
+use claymd::bench::{clay_dense_ordered, clay_layout, from_run, gb_disc, gb_side};
 use claymd::protocol::Simulation;
 use std::process::ExitCode;
 
@@ -39,6 +39,10 @@ pub struct BenchArgs {
     /// aged sample's scattered memory access costs
     #[arg(long)]
     shuffle: bool,
+    /// `--case run`: the run folder whose last saved state is timed (its own configuration,
+    /// stages left out; `--set` applies to it)
+    #[arg(long, value_name = "DIR")]
+    from: Option<std::path::PathBuf>,
     /// time each phase of a step (integration, box, neighbour list, sites, pair loop, gather,
     /// rest of the forces, checks) and print the split
     #[arg(long)]
@@ -53,6 +57,8 @@ enum Case {
     Clay,
     /// both
     All,
+    /// the last saved state of a run (`--from DIR`, e.g. the built-in default's end state)
+    Run,
 }
 
 pub fn run(a: BenchArgs) -> Result<ExitCode, claymd::Error> {
@@ -65,6 +71,18 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, claymd::Error> {
             eprintln!("wrote {}", p.display());
         }
         return Ok(ExitCode::SUCCESS);
+    }
+    if a.case == Case::Run {
+        let Some(dir) = &a.from else {
+            return Err(claymd::Error::Protocol("bench --case run needs --from DIR (a run folder with a checkpoint)".into()));
+        };
+        for &t in &a.threads {
+            measure(&a, "run", t, || from_run(dir, &a.set))?;
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    if a.from.is_some() {
+        return Err(claymd::Error::Protocol("--from is for --case run".into()));
     }
     let (sides, columns): (Vec<usize>, Vec<(usize, usize)>) = if a.particles.is_empty() {
         (a.sizes.clone(), vec![(5, 40), (16, 42)])

@@ -81,6 +81,15 @@ fn default_run_is_a_compression_experiment_with_curves_figures_and_pictures() {
     for r in [&rows[0], &rows[8]] {
         assert!(dump.contains(&format!("ITEM: TIMESTEP\n{}\n", r.step)), "no frame at step {}", r.step);
     }
+    // its end state is a benchmark case: the run's own interaction and friction on its
+    // compressed sample
+    let o = claymd(&["bench", "--case", "run", "--from", "runs/default", "--steps", "5", "--threads", "1", "--json"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!((j["name"].as_str(), j["particles"].as_u64(), j["steps"].as_u64()), (Some("run"), Some(288), Some(5)));
+    assert!(j["pairs_per_particle"].as_f64().unwrap() > 1.0, "a compressed sample: {j}");
+    let o = claymd(&["bench", "--case", "run", "--steps", "5"], &dir);
+    assert!(!o.status.success() && stderr(&o).contains("--from DIR"), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

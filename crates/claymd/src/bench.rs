@@ -155,6 +155,28 @@ pub fn gb_side(n: usize) -> usize {
     ((n as f64).cbrt().round() as usize).max(3)
 }
 
+/// A set-up simulation of the last saved state of the run in `dir` (its checkpoint), for
+/// timing steps on a loaded sample as the run has it rather than on the benchmark columns:
+/// the run's own configuration (interaction, friction, integrator, thermostat, neighbour
+/// list) with `overrides` applied, its stages left out, its springs starting afresh. The
+/// sample of a FIRE run is at rest, so the steps cost what its force evaluations cost.
+pub fn from_run(dir: &std::path::Path, overrides: &[String]) -> Result<Simulation> {
+    use crate::protocol::{files, RunState};
+    let path = dir.join(files::CHECKPOINT);
+    if !path.is_file() {
+        return Err(crate::Error::Protocol(format!("{}: no run there (no {})", dir.display(), files::CHECKPOINT)));
+    }
+    let saved = RunState::read(&path)?;
+    let mut lc = LoadedConfig::from_str(&saved.config_toml, &path.display().to_string(), dir, "bench", overrides)?;
+    lc.config.stage.clear();
+    let mut sys = saved.system;
+    (sys.step, sys.time) = (0, 0.0);
+    let plan = lc.plan(&sys)?;
+    let mut sim = Simulation::new(&plan, sys);
+    sim.setup()?;
+    Ok(sim)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
