@@ -153,7 +153,7 @@ impl GayBerne {
     }
 
     /// Full evaluation of one pair (no cut-off test): the closed form for bodies of
-    /// revolution ([`GayBerne::evaluate_axial`]) where it applies, else the general matrices.
+    /// revolution (docs/model.md#gay-berne) where it applies, else the general matrices.
     #[inline(always)]
     pub fn evaluate(&self, ki: u32, kj: u32, si: &GbSite, sj: &GbSite, r: DVec3) -> PairTerms {
         match &self.axial {
@@ -172,7 +172,7 @@ impl GayBerne {
     /// [`GayBerne::evaluate_general`] to round-off (tested).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub fn evaluate_axial(&self, ki: u32, kj: u32, ai: [f64; 4], aj: [f64; 4], si: &GbSite, sj: &GbSite, r: DVec3) -> PairTerms {
+    fn evaluate_axial(&self, ki: u32, kj: u32, ai: [f64; 4], aj: [f64; 4], si: &GbSite, sj: &GbSite, r: DVec3) -> PairTerms {
         let c = self.coeff[ki as usize * self.ntypes + kj as usize];
         let (ni, nj) = (si.n, sj.n);
         let rsq = r.length_squared();
@@ -180,8 +180,7 @@ impl GayBerne {
         let rinv = 1.0 / rl;
         let rhat = r * rinv;
         let cij = ni.dot(nj);
-        // M⁻¹v for M = αI + d_i n_in_iᵀ + d_j n_jn_jᵀ, and det M
-        // (M⁻¹v, 1/det M)
+        // (M⁻¹v, 1/det M) for M = αI + d_i n_in_iᵀ + d_j n_jn_jᵀ
         let solve = |alpha: f64, di: f64, dj: f64, v: DVec3| -> (DVec3, f64) {
             let (ei, ej, dd) = (alpha + di, alpha + dj, di * dj);
             let e = ei * ej - dd * cij * cij;
