@@ -56,9 +56,11 @@ pub struct GayBerne {
 /// Rotated shape and well matrices of one particle: G_k = A_kᵀS_k²A_k, B_k = A_kᵀE_kA_k.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct GbSite {
-    /// shape matrix G_k (µm²)
+    /// shape matrix G_k (µm²); zero in the sites of [`PairInteraction::site`] where the
+    /// closed form for bodies of revolution applies (it reads only `n`): use
+    /// [`GayBerne::full_site`] for the matrices
     pub g: Sym3,
-    /// well matrix B_k
+    /// well matrix B_k (zero likewise)
     pub b: Sym3,
     /// body z axis in the lab frame (the symmetry axis of a body of revolution)
     pub n: DVec3,
