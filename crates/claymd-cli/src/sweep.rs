@@ -11,8 +11,8 @@
 use crate::curves_plot;
 use crate::slurm;
 use claymd::analysis::curves;
-use claymd::config::run_complete;
 use claymd::config::LoadedConfig;
+use claymd::config::{results_kept, run_complete};
 use claymd::io::write_atomic;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -165,6 +165,8 @@ fn fnv(s: &str) -> u64 {
 pub(crate) struct Job {
     dir: PathBuf,
     config: PathBuf,
+    /// the resolved configuration written to `config`
+    text: String,
 }
 
 /// Split a run's resolved configuration into a shared preparation (the first `shared`
@@ -212,13 +214,16 @@ enum State {
 }
 
 impl Job {
+    /// Finished: by its checkpoint, or by its kept results (`run.toml` equal to this job's
+    /// configuration and a full `curves.csv`, no checkpoint; [`results_kept`]).
     pub(crate) fn complete(&self) -> bool {
-        run_complete(&self.dir).unwrap_or(false)
+        matches!(state(self), Ok(State::Done))
     }
 }
 
-fn state(dir: &Path) -> Result<State, String> {
-    if run_complete(dir).map_err(|e| e.to_string())? {
+fn state(job: &Job) -> Result<State, String> {
+    let dir = &job.dir;
+    if run_complete(dir).map_err(|e| e.to_string())? || results_kept(dir, &job.text).map_err(|e| e.to_string())? {
         Ok(State::Done)
     } else if dir.join("checkpoint.bin").exists() {
         Ok(State::Resume)
@@ -235,13 +240,20 @@ fn spawn(job: &Job, threads: usize) -> Result<Option<std::process::Child>, Strin
         None => exe,
     };
     let mut cmd = std::process::Command::new(exe);
-    match state(&job.dir)? {
+    // the child's command line goes into its provenance.toml: the program by its name and
+    // the folders relative to the working folder where they lie under it, so that kept
+    // results name no machine's paths
+    #[cfg(unix)]
+    std::os::unix::process::CommandExt::arg0(&mut cmd, "claymd");
+    let here = std::env::current_dir().ok();
+    let rel = |p: &Path| here.as_deref().and_then(|h| p.strip_prefix(h).ok()).unwrap_or(p).to_path_buf();
+    match state(job)? {
         State::Done => return Ok(None),
         State::Resume => {
-            cmd.arg("resume").arg(&job.dir);
+            cmd.arg("resume").arg(rel(&job.dir));
         }
         State::Start => {
-            cmd.arg("run").arg(&job.config).arg("-o").arg(&job.dir).arg("--force");
+            cmd.arg("run").arg(rel(&job.config)).arg("-o").arg(rel(&job.dir)).arg("--force");
         }
     }
     cmd.arg("--quiet").arg("--watch-parent").arg("--threads").arg(threads.to_string());
@@ -278,7 +290,7 @@ fn execute(jobs: &[Job], parallel: usize, threads: usize) -> Result<Vec<PathBuf>
         while k < running.len() {
             if let Some(status) = running[k].0.try_wait().map_err(|e| e.to_string())? {
                 let (_, j) = running.swap_remove(k);
-                if status.success() && run_complete(&j.dir).unwrap_or(false) {
+                if status.success() && j.complete() {
                     eprintln!("finished {}", j.dir.display());
                 } else {
                     eprintln!("FAILED {} ({status}); see {}", j.dir.display(), log_path(&j.dir).display());
@@ -317,13 +329,15 @@ fn fmt(v: f64) -> String {
     }
 }
 
-fn summary(out: &Path, runs: &[Run], dirs: &[PathBuf]) -> Result<PathBuf, String> {
+/// `summary.csv`: one row per run (empty figures for a run not complete yet, so that no
+/// partial result reads as one), and per seed group the mean and spread of the complete runs.
+fn summary(out: &Path, runs: &[Run], dirs: &[PathBuf], complete: &[bool]) -> Result<PathBuf, String> {
     let axes: Vec<String> = runs.first().map(|r| r.params.iter().map(|p| p.0.clone()).collect()).unwrap_or_default();
     let mut w = String::new();
     w.push_str(&format!("kind,run,{},{}\n", axes.join(","), SUMMARY.join(",")));
     let mut vals = Vec::new();
-    for (r, d) in runs.iter().zip(dirs) {
-        let v = indices(d).unwrap_or([f64::NAN; 7]);
+    for ((r, d), done) in runs.iter().zip(dirs).zip(complete) {
+        let v = if *done { indices(d).unwrap_or([f64::NAN; 7]) } else { [f64::NAN; 7] };
         let params: Vec<String> = r.params.iter().map(|p| p.1.clone()).collect();
         w.push_str(&format!("run,{},{},{}\n", r.name, params.join(","), v.iter().map(|x| fmt(*x)).collect::<Vec<_>>().join(",")));
         vals.push(v);
@@ -349,7 +363,7 @@ fn summary(out: &Path, runs: &[Run], dirs: &[PathBuf]) -> Result<PathBuf, String
             for (kind, v) in [("mean", mean), ("std", sd)] {
                 w.push_str(&format!(
                     "{kind},{} runs,{},{}\n",
-                    members.len(),
+                    members.iter().filter(|&&m| complete[m]).count(),
                     key.join(","),
                     v.iter().map(|x| fmt(*x)).collect::<Vec<_>>().join(",")
                 ));
@@ -397,6 +411,14 @@ impl Expanded {
     /// Every job in task order: the preparations, then the runs.
     pub(crate) fn tasks(&self) -> impl Iterator<Item = &Job> {
         self.preps.iter().chain(&self.jobs).map(|(j, _)| j)
+    }
+
+    /// Whether a job still has work: it is not complete, and if it is a preparation, one of
+    /// its branches is not complete either (a preparation whose branches are all complete,
+    /// for example the kept results of a study, is not run again).
+    pub(crate) fn pending(&self, job: &Job) -> bool {
+        let prep = self.preps.iter().any(|(p, _)| p.dir == job.dir);
+        !job.complete() && (!prep || self.jobs.iter().any(|(j, t)| branch_source(t).as_deref() == Some(job.dir.as_path()) && !j.complete()))
     }
 
     fn dirs(&self) -> Vec<PathBuf> {
@@ -447,10 +469,12 @@ fn expand(args: &SweepArgs) -> Result<Expanded, SweepError> {
         } else {
             resolved
         };
-        jobs.push((Job { dir, config }, text));
+        jobs.push((Job { dir, config, text: text.clone() }, text));
     }
-    let preps =
-        preps.into_values().map(|(dir, text)| (Job { config: PathBuf::from(format!("{}.toml", dir.display())), dir }, text)).collect();
+    let preps = preps
+        .into_values()
+        .map(|(dir, text)| (Job { config: PathBuf::from(format!("{}.toml", dir.display())), dir, text: text.clone() }, text))
+        .collect();
     Ok(Expanded { file, out, sf, runs, preps, jobs })
 }
 
@@ -503,7 +527,7 @@ fn sweep(args: &SweepArgs) -> Result<ExitCode, SweepError> {
         return Ok(ExitCode::SUCCESS);
     }
     let (parallel, threads) = (args.jobs.unwrap_or(ex.sf.jobs), args.threads.unwrap_or(ex.sf.threads));
-    let prep_jobs: Vec<Job> = ex.preps.iter().map(|p| p.0.clone()).collect();
+    let prep_jobs: Vec<Job> = ex.preps.iter().map(|p| p.0.clone()).filter(|p| ex.pending(p)).collect();
     let mut failed = execute(&prep_jobs, parallel, threads)?;
     // the runs whose preparation finished; those of a failed one are skipped, not started
     let mut jobs = Vec::new();
@@ -529,12 +553,13 @@ fn branch_source(text: &str) -> Option<PathBuf> {
     t.get("stage")?.as_array()?.first()?.get("from")?.as_str().map(PathBuf::from)
 }
 
-/// `summary.csv` and the overlay plots of every run that has curves.
+/// `summary.csv` and the overlay plots of every complete run.
 fn write_summary(ex: &Expanded) -> Result<(), SweepError> {
     let dirs = ex.dirs();
-    let s = summary(&ex.out, &ex.runs, &dirs)?;
+    let complete: Vec<bool> = ex.jobs.iter().map(|(j, _)| j.complete()).collect();
+    let s = summary(&ex.out, &ex.runs, &dirs, &complete)?;
     eprintln!("wrote {}", s.display());
-    let done: Vec<PathBuf> = dirs.iter().filter(|d| d.join("curves.csv").exists()).cloned().collect();
+    let done: Vec<PathBuf> = dirs.iter().zip(&complete).filter(|(_, c)| **c).map(|(d, _)| d.clone()).collect();
     if !done.is_empty() {
         match curves_plot::load(&done).and_then(|r| curves_plot::figures(&ex.out.join("plots"), &r)) {
             Ok(files) => files.iter().for_each(|f| eprintln!("wrote {}", f.display())),
@@ -547,7 +572,7 @@ fn write_summary(ex: &Expanded) -> Result<(), SweepError> {
 /// `--summarize`: the summary of what is done, and the runs still missing.
 fn summarize(ex: &Expanded) -> Result<ExitCode, SweepError> {
     write_summary(ex)?;
-    let missing: Vec<&Job> = ex.tasks().filter(|j| !j.complete()).collect();
+    let missing: Vec<&Job> = ex.tasks().filter(|j| ex.pending(j)).collect();
     if missing.is_empty() {
         eprintln!("every run of the sweep is complete");
         return Ok(ExitCode::SUCCESS);
@@ -597,7 +622,11 @@ fn task(args: &SweepArgs, ex: &Expanded, id: usize) -> Result<ExitCode, SweepErr
     };
     crate::set_threads(threads);
     eprintln!("task {id} of {n}: {} ({} thread(s))", job.dir.display(), rayon::current_num_threads());
-    match state(&job.dir)? {
+    if !ex.pending(job) {
+        eprintln!("complete {} (nothing left to run)", job.dir.display());
+        return Ok(ExitCode::SUCCESS);
+    }
+    match state(job)? {
         State::Done => {
             eprintln!("complete {}", job.dir.display());
             Ok(ExitCode::SUCCESS)

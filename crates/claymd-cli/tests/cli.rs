@@ -557,6 +557,41 @@ fn sweep_branches_from_shared_preparations_and_summarises() {
     let o = claymd(&["sweep", f.to_str().unwrap()], &dir);
     assert!(o.status.success());
     assert_eq!(stderr(&o).matches("started").count(), 0, "{}", stderr(&o));
+    // the runs' command lines name no machine's paths (they go into committed results)
+    let prov = std::fs::read_to_string(run.join("provenance.toml")).unwrap();
+    let dir_text = dir.canonicalize().unwrap().display().to_string();
+    assert!(prov.contains("command_line = [\"claymd\", \"run\", \"out/configs/"), "{prov}");
+    assert!(!prov.contains(&dir_text), "{prov}");
+
+    // kept results, as a study commits them: no checkpoints, trajectories or preparations,
+    // and the tree moved elsewhere; a sweep writing there runs nothing again
+    let moved = dir.join("moved");
+    std::fs::rename(&out, &moved).unwrap();
+    for f in files_under(&moved) {
+        let name = f.to_string_lossy();
+        if ["checkpoint.bin", "dump.lammpstrj", "thermo.csv"].iter().any(|d| name.ends_with(d)) || name.starts_with("prepared-") {
+            std::fs::remove_file(moved.join(&f)).unwrap();
+        }
+    }
+    let summary_before = std::fs::read(moved.join("summary.csv")).unwrap();
+    let g = tiny_sweep(&dir, "moved");
+    let o = claymd(&["sweep", g.to_str().unwrap()], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o).matches("started").count(), 0, "kept results are complete: {}", stderr(&o));
+    assert_eq!(std::fs::read(moved.join("summary.csv")).unwrap(), summary_before, "the summary of the kept results");
+    let o = claymd(&["sweep", g.to_str().unwrap(), "--summarize"], &dir);
+    assert!(o.status.success() && stderr(&o).contains("every run of the sweep is complete"), "{}", stderr(&o));
+    // a run whose curves lack a target is not complete: it runs again, from its preparation
+    let curves = moved.join("mu=1.0_seed=2/curves.csv");
+    let text = std::fs::read_to_string(&curves).unwrap();
+    let cut: Vec<&str> = text.lines().collect();
+    std::fs::write(&curves, cut[..cut.len() - 1].join("\n") + "\n").unwrap();
+    let o = claymd(&["sweep", g.to_str().unwrap()], &dir);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(err.matches("started").count(), 2, "the cut run and its preparation only: {err}");
+    assert!(err.contains("started") && err.contains("mu=1.0_seed=2"), "{err}");
+    assert_eq!(std::fs::read_to_string(&curves).unwrap(), text, "the rerun gives the same curves");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -91,6 +91,46 @@ pub fn resume(out_dir: &Path, steps: Option<u64>, overrides: &[String]) -> Resul
     Driver::resume(plan, saved, out_dir, steps)
 }
 
+/// Whether `dir` holds the kept results of a finished staged run of `config_toml` (a run
+/// configuration) without its checkpoint, as a study commits them: no `checkpoint.bin`, a
+/// `run.toml` that resolves to what `config_toml` resolves to (a prepare stage's `from` compared by its last
+/// component, the content-named preparation folder, so that kept results survive a move of
+/// the tree), and a `curves.csv` with a row for every target of the schedule. A run resumed
+/// with changed settings has another `run.toml` and is not recognised.
+pub fn results_kept(dir: &Path, config_toml: &str) -> Result<bool> {
+    if dir.join(files::CHECKPOINT).exists() {
+        return Ok(false);
+    }
+    let path = dir.join(files::RUN_TOML);
+    let Ok(saved) = std::fs::read_to_string(&path) else { return Ok(false) };
+    let origin = path.display().to_string();
+    // both resolved (defaults filled in), so that a generated configuration and the run.toml
+    // its run wrote compare equal
+    let Ok(kept) = LoadedConfig::from_str(&saved, &origin, dir, "check", &[]) else { return Ok(false) };
+    let lc = LoadedConfig::from_str(config_toml, &origin, dir, "check", &[])?;
+    let (Some(a), Some(b)) = (comparable(&kept.resolved_toml()), comparable(&lc.resolved_toml())) else { return Ok(false) };
+    if a != b {
+        return Ok(false);
+    }
+    let targets = super::plan::target_count(&lc.config);
+    let curves = dir.join(files::CURVES);
+    if targets == 0 || !curves.exists() {
+        return Ok(false);
+    }
+    Ok(crate::io::curves::read(&curves)?.len() >= targets)
+}
+
+/// A resolved configuration as a TOML table with a prepare stage's `from` cut to its last
+/// component; `None` if it does not parse.
+fn comparable(text: &str) -> Option<toml::Table> {
+    let mut t: toml::Table = text.parse().ok()?;
+    let from = t.get_mut("stage").and_then(|s| s.as_array_mut()).and_then(|s| s.first_mut()).and_then(|s| s.get_mut("from"));
+    if let Some(toml::Value::String(p)) = from {
+        *p = Path::new(p.as_str()).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+    }
+    Some(t)
+}
+
 /// Whether the run in `dir` has finished: its checkpoint is at the last step of `run.steps`,
 /// or past the last target of its stage schedule. A folder without a checkpoint is not.
 pub fn run_complete(dir: &Path) -> Result<bool> {
