@@ -549,7 +549,7 @@ fn sweep_branches_from_shared_preparations_and_summarises() {
     // branches start where their preparation ended
     let run = out.join("mu=1.0_seed=2");
     let toml = std::fs::read_to_string(run.join("run.toml")).unwrap();
-    assert!(toml.contains("from = "), "{toml}");
+    assert!(toml.contains("from = \"../prepared-"), "the preparation relative to the run folder: {toml}");
     for p in ["e_log_sigma_v.png", "unload_reload.png"] {
         assert!(out.join("plots").join(p).is_file(), "missing overlay {p}");
     }

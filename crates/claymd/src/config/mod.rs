@@ -112,12 +112,64 @@ impl LoadedConfig {
         }
         toml::to_string(&c).expect("config serialises")
     }
+
+    /// The resolved configuration for the `run.toml` of the run folder `dir`: as
+    /// [`resolved_toml`](Self::resolved_toml), with the data and `from` paths relative to `dir`
+    /// where the two share more than the root. Read back from `dir` (`claymd run DIR/run.toml`,
+    /// a resume, a sweep's check of kept results) they name the same files, and a folder of
+    /// runs moved or committed as a whole names no machine's paths.
+    pub fn resolved_toml_in(&self, dir: &Path) -> String {
+        let mut c = self.config.clone();
+        let dir = std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf());
+        c.system.data = self.data_path().map(|p| relative_path(&p, &dir));
+        if let Some(s) = c.stage.first_mut() {
+            s.from = self.from_path().map(|p| relative_path(&p, &dir));
+        }
+        toml::to_string(&c).expect("config serialises")
+    }
+}
+
+/// `target` relative to the folder `base` (both absolute), component by component; `target`
+/// itself where they share no more than the root.
+fn relative_path(target: &Path, base: &Path) -> PathBuf {
+    let (t, b): (Vec<_>, Vec<_>) = (target.components().collect(), base.components().collect());
+    let common = t.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    if common <= 1 {
+        return target.to_path_buf();
+    }
+    let mut out = PathBuf::new();
+    for _ in common..b.len() {
+        out.push("..");
+    }
+    for c in &t[common..] {
+        out.push(c);
+    }
+    if out.as_os_str().is_empty() {
+        out.push(".");
+    }
+    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::integrate::Rotation;
+
+    #[test]
+    fn run_toml_names_its_files_relative_to_the_run_folder() {
+        assert_eq!(relative_path(Path::new("/a/b/prep"), Path::new("/a/b/run")), PathBuf::from("../prep"));
+        assert_eq!(relative_path(Path::new("/a/x/y.data"), Path::new("/a/b/c")), PathBuf::from("../../x/y.data"));
+        assert_eq!(relative_path(Path::new("/a/b"), Path::new("/a/b")), PathBuf::from("."));
+        assert_eq!(relative_path(Path::new("/x/y"), Path::new("/a/b")), PathBuf::from("/x/y"), "only the root in common");
+        let text = include_str!("../../../../examples/friction/slide.toml");
+        let lc = LoadedConfig::from_str(text, "slide.toml", Path::new("/w/ex"), "slide", &[]).unwrap();
+        let run = Path::new("/w/runs/r");
+        let t: toml::Table = lc.resolved_toml_in(run).parse().unwrap();
+        assert_eq!(t["system"]["data"].as_str(), Some("../../ex/slide.data"));
+        // read back from the run folder, it names the same file
+        let back = LoadedConfig::from_str(&lc.resolved_toml_in(run), "run.toml", run, "r", &[]).unwrap();
+        assert_eq!(back.data_path(), Some(run.join("../../ex/slide.data")));
+    }
 
     #[test]
     fn builtin_default_is_valid() {

@@ -71,7 +71,8 @@ impl LoadedConfig {
 
     /// Start this run in `out_dir` (refused if it holds a run, unless `force`).
     pub fn start(&self, out_dir: &Path, force: bool, provenance: &Provenance) -> Result<Driver> {
-        let (plan, system) = self.prepare()?;
+        let (mut plan, system) = self.prepare()?;
+        plan.resolved_toml = self.resolved_toml_in(out_dir);
         Driver::start(plan, system, out_dir, force, provenance)
     }
 }
@@ -84,7 +85,8 @@ pub fn resume(out_dir: &Path, steps: Option<u64>, overrides: &[String]) -> Resul
     let path = out_dir.join(files::CHECKPOINT);
     let saved = RunState::read(&path)?;
     let lc = LoadedConfig::from_str(&saved.config_toml, &path.display().to_string(), out_dir, "resume", overrides)?;
-    let plan = lc.plan(&saved.system)?;
+    let mut plan = lc.plan(&saved.system)?;
+    plan.resolved_toml = lc.resolved_toml_in(out_dir);
     if !overrides.is_empty() {
         crate::io::write_atomic(&out_dir.join(files::RUN_TOML), plan.resolved_toml.as_bytes())?;
     }
