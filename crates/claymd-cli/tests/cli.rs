@@ -582,6 +582,53 @@ fn sweep_branches_from_shared_preparations_and_summarises() {
     let o = claymd(&["sweep", g.to_str().unwrap(), "--summarize"], &dir);
     assert!(o.status.success() && stderr(&o).contains("every run of the sweep is complete"), "{}", stderr(&o));
     // a run whose curves lack a target is not complete: it runs again, from its preparation
+    // the comparison behind it: a budget that no target reached does not change a run, a
+    // physical setting does
+    let kept = moved.join("mu=0.0_seed=2");
+    let job = std::fs::read_to_string(moved.join("configs/mu=0.0_seed=2.toml")).unwrap();
+    let saved = std::fs::read_to_string(kept.join("run.toml")).unwrap();
+    assert!(claymd::config::results_kept(&kept, &job).unwrap());
+    let rows = claymd::io::curves::read(&kept.join("curves.csv")).unwrap();
+    // a branch's rows are all its oedometer stage's (budget 2500)
+    let (most, all_converged) = (rows.iter().map(|r| r.steps).max().unwrap(), rows.iter().all(|r| r.converged));
+    assert!(saved.contains("max_steps = 2500"), "{saved}");
+    for (budget, same_run) in [(most, all_converged), (most.saturating_sub(1), false), (1_000_000, all_converged)] {
+        std::fs::write(kept.join("run.toml"), saved.replace("max_steps = 2500", &format!("max_steps = {budget}"))).unwrap();
+        let job_budget = job.replace("max_steps = 2500", &format!("max_steps = {budget}"));
+        // the kept run.toml with another budget against the job's 2500
+        assert_eq!(claymd::config::results_kept(&kept, &job).unwrap(), all_converged || budget == 2500, "kept budget {budget}");
+        // the kept run (2500) against a job with that budget
+        std::fs::write(kept.join("run.toml"), &saved).unwrap();
+        assert_eq!(claymd::config::results_kept(&kept, &job_budget).unwrap(), same_run || budget == 2500, "job budget {budget}");
+    }
+    // the same with every target converged (the curves rewritten so): budgets that every
+    // target stayed within do not matter, one that a target exceeded does
+    let text = std::fs::read_to_string(kept.join("curves.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let c = header.iter().position(|h| *h == "converged").unwrap();
+    let converged: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(n, l)| {
+            if n == 0 {
+                l.to_string()
+            } else {
+                l.split(',').enumerate().map(|(k, f)| if k == c { "1" } else { f }).collect::<Vec<_>>().join(",")
+            }
+        })
+        .collect();
+    std::fs::write(kept.join("curves.csv"), converged.join("\n") + "\n").unwrap();
+    for (budget, same_run) in [(most, true), (most - 1, false), (1_000_000, true)] {
+        std::fs::write(kept.join("run.toml"), saved.replace("max_steps = 2500", &format!("max_steps = {budget}"))).unwrap();
+        assert!(claymd::config::results_kept(&kept, &job).unwrap(), "converged within 2500: kept budget {budget}");
+        std::fs::write(kept.join("run.toml"), &saved).unwrap();
+        let job_budget = job.replace("max_steps = 2500", &format!("max_steps = {budget}"));
+        assert_eq!(claymd::config::results_kept(&kept, &job_budget).unwrap(), same_run, "converged: job budget {budget}");
+    }
+    std::fs::write(kept.join("curves.csv"), &text).unwrap();
+    std::fs::write(kept.join("run.toml"), saved.replace("k_t = 100000.0", "k_t = 200000.0")).unwrap();
+    assert!(!claymd::config::results_kept(&kept, &job).unwrap(), "another tangential stiffness is another run");
+    std::fs::write(kept.join("run.toml"), &saved).unwrap();
     let curves = moved.join("mu=1.0_seed=2/curves.csv");
     let text = std::fs::read_to_string(&curves).unwrap();
     let cut: Vec<&str> = text.lines().collect();

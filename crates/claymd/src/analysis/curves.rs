@@ -21,6 +21,8 @@ pub struct CurveRow {
     pub converged: bool,
     /// time step at which the row was written (0 when the file has no `step` column)
     pub step: u64,
+    /// steps (or FIRE iterations) the target took (0 when the file has no `steps` column)
+    pub steps: u64,
 }
 
 /// The branches of a loading path, by the direction of the targets: first loading up to the

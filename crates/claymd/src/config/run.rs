@@ -95,10 +95,12 @@ pub fn resume(out_dir: &Path, steps: Option<u64>, overrides: &[String]) -> Resul
 
 /// Whether `dir` holds the kept results of a finished staged run of `config_toml` (a run
 /// configuration) without its checkpoint, as a study commits them: no `checkpoint.bin`, a
-/// `run.toml` that resolves to what `config_toml` resolves to (a prepare stage's `from` compared by its last
-/// component, the content-named preparation folder, so that kept results survive a move of
-/// the tree), and a `curves.csv` with a row for every target of the schedule. A run resumed
-/// with changed settings has another `run.toml` and is not recognised.
+/// `curves.csv` with a row for every target of the schedule, and a `run.toml` that resolves to
+/// what `config_toml` resolves to. In that comparison a prepare stage's `from` counts by its
+/// last component (the content-named preparation folder), so that kept results survive a move
+/// of the tree; and the step budgets (`max_steps`) may differ where every target of the kept
+/// run converged within the budget `config_toml` gives its stage, since a budget that is not
+/// reached does not change a run (a run resumed with a larger budget is so recognised).
 pub fn results_kept(dir: &Path, config_toml: &str) -> Result<bool> {
     if dir.join(files::CHECKPOINT).exists() {
         return Ok(false);
@@ -110,8 +112,9 @@ pub fn results_kept(dir: &Path, config_toml: &str) -> Result<bool> {
     // its run wrote compare equal
     let Ok(kept) = LoadedConfig::from_str(&saved, &origin, dir, "check", &[]) else { return Ok(false) };
     let lc = LoadedConfig::from_str(config_toml, &origin, dir, "check", &[])?;
-    let (Some(a), Some(b)) = (comparable(&kept.resolved_toml()), comparable(&lc.resolved_toml())) else { return Ok(false) };
-    if a != b {
+    let (Some(a), Some(b)) = (comparable(&kept.resolved_toml(), false), comparable(&lc.resolved_toml(), false)) else { return Ok(false) };
+    let same_budgets = a == b;
+    if !same_budgets && comparable(&kept.resolved_toml(), true) != comparable(&lc.resolved_toml(), true) {
         return Ok(false);
     }
     let targets = super::plan::target_count(&lc.config);
@@ -119,16 +122,30 @@ pub fn results_kept(dir: &Path, config_toml: &str) -> Result<bool> {
     if targets == 0 || !curves.exists() {
         return Ok(false);
     }
-    Ok(crate::io::curves::read(&curves)?.len() >= targets)
+    let rows = crate::io::curves::read(&curves)?;
+    if rows.len() < targets {
+        return Ok(false);
+    }
+    // the file's stage numbers count from 1
+    let within = |r: &crate::analysis::curves::CurveRow| {
+        r.converged && r.stage >= 1 && lc.config.stage.get(r.stage - 1).is_some_and(|st| r.steps <= st.max_steps)
+    };
+    Ok(same_budgets || rows.iter().all(within))
 }
 
 /// A resolved configuration as a TOML table with a prepare stage's `from` cut to its last
-/// component; `None` if it does not parse.
-fn comparable(text: &str) -> Option<toml::Table> {
+/// component, and without the stages' `max_steps` if `drop_budgets`; `None` if it does not
+/// parse.
+fn comparable(text: &str, drop_budgets: bool) -> Option<toml::Table> {
     let mut t: toml::Table = text.parse().ok()?;
-    let from = t.get_mut("stage").and_then(|s| s.as_array_mut()).and_then(|s| s.first_mut()).and_then(|s| s.get_mut("from"));
-    if let Some(toml::Value::String(p)) = from {
+    let stages = t.get_mut("stage").and_then(|s| s.as_array_mut())?;
+    if let Some(toml::Value::String(p)) = stages.first_mut().and_then(|s| s.get_mut("from")) {
         *p = Path::new(p.as_str()).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+    }
+    if drop_budgets {
+        for st in stages.iter_mut().filter_map(|s| s.as_table_mut()) {
+            st.remove("max_steps");
+        }
     }
     Some(t)
 }

@@ -136,6 +136,7 @@ pub fn parse(text: &str) -> std::result::Result<Vec<CurveRow>, (usize, String)> 
     let (cs, ct, cv, ck, ce, cp, cc) =
         (col("stage")?, col("target_kpa")?, col("sigma_v_kpa")?, col("k0")?, col("e")?, col("phi_zz")?, col("converged")?);
     let c_step = header.iter().position(|h| *h == "step");
+    let c_steps = header.iter().position(|h| *h == "steps");
     let mut rows = Vec::new();
     for (n, l) in lines.enumerate() {
         if l.trim().is_empty() {
@@ -154,6 +155,10 @@ pub fn parse(text: &str) -> std::result::Result<Vec<CurveRow>, (usize, String)> 
             phi_zz: num(cp)?,
             converged: num(cc)? != 0.0,
             step: match c_step {
+                Some(k) => num(k)? as u64,
+                None => 0,
+            },
+            steps: match c_steps {
                 Some(k) => num(k)? as u64,
                 None => 0,
             },
