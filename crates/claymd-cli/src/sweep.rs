@@ -12,7 +12,7 @@ use crate::curves_plot;
 use crate::slurm;
 use claymd::analysis::curves;
 use claymd::config::LoadedConfig;
-use claymd::config::{results_kept, run_complete};
+use claymd::config::{results_kept, run_complete, run_matches};
 use claymd::io::write_atomic;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -223,13 +223,20 @@ impl Job {
 
 fn state(job: &Job) -> Result<State, String> {
     let dir = &job.dir;
-    if run_complete(dir).map_err(|e| e.to_string())? || results_kept(dir, &job.text).map_err(|e| e.to_string())? {
-        Ok(State::Done)
-    } else if dir.join("checkpoint.bin").exists() {
-        Ok(State::Resume)
-    } else {
-        Ok(State::Start)
+    let e = |e: claymd::Error| e.to_string();
+    if dir.join("checkpoint.bin").exists() {
+        // a folder holding a run of another configuration (a changed sweep file or --set) is
+        // neither counted as done nor resumed: its results are the user's, so say so and stop
+        if !run_matches(dir, &job.text).map_err(e)? {
+            return Err(format!(
+                "{}: holds a run of another configuration than the sweep now gives it (was the sweep file or --set changed?); \
+                 move the folder away, or delete it, to run it again",
+                dir.display()
+            ));
+        }
+        return Ok(if run_complete(dir).map_err(e)? { State::Done } else { State::Resume });
     }
+    Ok(if results_kept(dir, &job.text).map_err(e)? { State::Done } else { State::Start })
 }
 
 fn spawn(job: &Job, threads: usize) -> Result<Option<std::process::Child>, String> {

@@ -557,6 +557,13 @@ fn sweep_branches_from_shared_preparations_and_summarises() {
     let o = claymd(&["sweep", f.to_str().unwrap()], &dir);
     assert!(o.status.success());
     assert_eq!(stderr(&o).matches("started").count(), 0, "{}", stderr(&o));
+    // a changed sweep finds runs of another configuration in its folders: it says so and
+    // touches none of them
+    let before = std::fs::read(run.join("curves.csv")).unwrap();
+    let o = claymd(&["sweep", f.to_str().unwrap(), "--set", "friction.k_t=200000.0"], &dir);
+    assert!(!o.status.success() && stderr(&o).contains("holds a run of another configuration"), "{}", stderr(&o));
+    assert_eq!(stderr(&o).matches("started").count(), 0, "{}", stderr(&o));
+    assert_eq!(std::fs::read(run.join("curves.csv")).unwrap(), before);
     // the runs' command lines name no machine's paths (they go into committed results)
     let prov = std::fs::read_to_string(run.join("provenance.toml")).unwrap();
     let dir_text = dir.canonicalize().unwrap().display().to_string();

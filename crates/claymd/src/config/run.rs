@@ -107,30 +107,52 @@ pub fn results_kept(dir: &Path, config_toml: &str) -> Result<bool> {
     }
     let path = dir.join(files::RUN_TOML);
     let Ok(saved) = std::fs::read_to_string(&path) else { return Ok(false) };
-    let origin = path.display().to_string();
-    // both resolved (defaults filled in), so that a generated configuration and the run.toml
-    // its run wrote compare equal
-    let Ok(kept) = LoadedConfig::from_str(&saved, &origin, dir, "check", &[]) else { return Ok(false) };
-    let lc = LoadedConfig::from_str(config_toml, &origin, dir, "check", &[])?;
-    let (Some(a), Some(b)) = (comparable(&kept.resolved_toml(), false), comparable(&lc.resolved_toml(), false)) else { return Ok(false) };
-    let same_budgets = a == b;
-    if !same_budgets && comparable(&kept.resolved_toml(), true) != comparable(&lc.resolved_toml(), true) {
-        return Ok(false);
-    }
+    let lc = LoadedConfig::from_str(config_toml, &path.display().to_string(), dir, "check", &[])?;
     let targets = super::plan::target_count(&lc.config);
     let curves = dir.join(files::CURVES);
-    if targets == 0 || !curves.exists() {
+    if targets == 0 || !curves.exists() || crate::io::curves::read(&curves)?.len() < targets {
         return Ok(false);
     }
-    let rows = crate::io::curves::read(&curves)?;
-    if rows.len() < targets {
+    same_run(dir, &saved, &lc, true)
+}
+
+/// Whether the checkpoint in `dir` (which must exist) is of a run of `config_toml`: its saved
+/// configuration resolves to the same, a prepare stage's `from` counted by its folder name; for
+/// a finished run the step budgets may differ where every target converged within the budget
+/// of `config_toml` (as [`results_kept`]). A sweep uses it not to count, or resume, a run of
+/// another configuration as one of its own.
+pub fn run_matches(dir: &Path, config_toml: &str) -> Result<bool> {
+    let path = dir.join(files::CHECKPOINT);
+    let saved = RunState::read(&path)?;
+    let lc = LoadedConfig::from_str(config_toml, &path.display().to_string(), dir, "check", &[])?;
+    let finished = run_complete(dir)?;
+    same_run(dir, &saved.config_toml, &lc, finished)
+}
+
+/// The comparison behind [`results_kept`] and [`run_matches`]: `saved` (a run's configuration)
+/// against `lc`, both resolved with `dir` as their folder; budgets may differ only for a
+/// `finished` run whose `curves.csv` shows every target converged within `lc`'s budgets.
+fn same_run(dir: &Path, saved: &str, lc: &LoadedConfig, finished: bool) -> Result<bool> {
+    let origin = dir.join(files::RUN_TOML).display().to_string();
+    // both resolved (defaults filled in), so that a generated configuration and the run.toml
+    // its run wrote compare equal
+    let Ok(kept) = LoadedConfig::from_str(saved, &origin, dir, "check", &[]) else { return Ok(false) };
+    let (a, b) = (kept.resolved_toml(), lc.resolved_toml());
+    if comparable(&a, false).is_some() && comparable(&a, false) == comparable(&b, false) {
+        return Ok(true);
+    }
+    if !finished || comparable(&a, true).is_none() || comparable(&a, true) != comparable(&b, true) {
+        return Ok(false);
+    }
+    let curves = dir.join(files::CURVES);
+    if !curves.exists() {
         return Ok(false);
     }
     // the file's stage numbers count from 1
     let within = |r: &crate::analysis::curves::CurveRow| {
         r.converged && r.stage >= 1 && lc.config.stage.get(r.stage - 1).is_some_and(|st| r.steps <= st.max_steps)
     };
-    Ok(same_budgets || rows.iter().all(within))
+    Ok(crate::io::curves::read(&curves)?.iter().all(within))
 }
 
 /// A resolved configuration as a TOML table with a prepare stage's `from` cut to its last
