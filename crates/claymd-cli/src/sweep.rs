@@ -12,7 +12,7 @@ use crate::curves_plot;
 use crate::slurm;
 use claymd::analysis::curves;
 use claymd::config::LoadedConfig;
-use claymd::config::{results_kept, run_complete, run_matches};
+use claymd::config::{checkpointed_run, results_kept};
 use claymd::io::write_atomic;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -227,14 +227,15 @@ fn state(job: &Job) -> Result<State, String> {
     if dir.join("checkpoint.bin").exists() {
         // a folder holding a run of another configuration (a changed sweep file or --set) is
         // neither counted as done nor resumed: its results are the user's, so say so and stop
-        if !run_matches(dir, &job.text).map_err(e)? {
-            return Err(format!(
+        return match checkpointed_run(dir, &job.text).map_err(e)? {
+            Some(true) => Ok(State::Done),
+            Some(false) => Ok(State::Resume),
+            None => Err(format!(
                 "{}: holds a run of another configuration than the sweep now gives it (was the sweep file or --set changed?); \
                  move the folder away, or delete it, to run it again",
                 dir.display()
-            ));
-        }
-        return Ok(if run_complete(dir).map_err(e)? { State::Done } else { State::Resume });
+            )),
+        };
     }
     Ok(if results_kept(dir, &job.text).map_err(e)? { State::Done } else { State::Start })
 }

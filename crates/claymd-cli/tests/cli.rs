@@ -230,6 +230,13 @@ fn resume_continues_bitwise_after_an_interrupt() {
             "{f}: resumed run differs from the uninterrupted one"
         );
     }
+    // a plain run (no stages) is recognised as a finished run of its own configuration, and
+    // not of another (as a sweep asks before it skips or resumes a folder)
+    let own = std::fs::read_to_string(full.join("run.toml")).unwrap();
+    assert_eq!(claymd::config::checkpointed_run(&full, &own).unwrap(), Some(true));
+    let other = own.replace("steps = 30000", "steps = 30001");
+    assert_ne!(other, own);
+    assert_eq!(claymd::config::checkpointed_run(&full, &other).unwrap(), None);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -19,7 +19,7 @@ pub use loading::*;
 pub use output::*;
 pub use overrides::apply_override;
 pub use plan::*;
-pub use run::{results_kept, resume, run_complete, run_matches};
+pub use run::{checkpointed_run, results_kept, resume, run_complete};
 pub use schema::*;
 pub use validate::validate;
 

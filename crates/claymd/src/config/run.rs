@@ -116,20 +116,21 @@ pub fn results_kept(dir: &Path, config_toml: &str) -> Result<bool> {
     same_run(dir, &saved, &lc, true)
 }
 
-/// Whether the checkpoint in `dir` (which must exist) is of a run of `config_toml`: its saved
-/// configuration resolves to the same, a prepare stage's `from` counted by its folder name; for
-/// a finished run the step budgets may differ where every target converged within the budget
-/// of `config_toml` (as [`results_kept`]). A sweep uses it not to count, or resume, a run of
-/// another configuration as one of its own.
-pub fn run_matches(dir: &Path, config_toml: &str) -> Result<bool> {
+/// The run whose checkpoint is in `dir` (which must hold one), measured against
+/// `config_toml`: `Some(finished)` if it is a run of that configuration (its saved
+/// configuration resolves to the same, a prepare stage's `from` counted by its folder name;
+/// for a finished run the step budgets may differ where every target converged within the
+/// budget of `config_toml`, as for [`results_kept`]), `None` if it is a run of another one. A
+/// sweep uses it not to count, or resume, a run of another configuration as one of its own.
+pub fn checkpointed_run(dir: &Path, config_toml: &str) -> Result<Option<bool>> {
     let path = dir.join(files::CHECKPOINT);
     let saved = RunState::read(&path)?;
     let lc = LoadedConfig::from_str(config_toml, &path.display().to_string(), dir, "check", &[])?;
-    let finished = run_complete(dir)?;
-    same_run(dir, &saved.config_toml, &lc, finished)
+    let finished = finished(dir, &saved)?;
+    Ok(same_run(dir, &saved.config_toml, &lc, finished)?.then_some(finished))
 }
 
-/// The comparison behind [`results_kept`] and [`run_matches`]: `saved` (a run's configuration)
+/// The comparison behind [`results_kept`] and [`checkpointed_run`]: `saved` (a run's configuration)
 /// against `lc`, both resolved with `dir` as their folder; budgets may differ only for a
 /// `finished` run whose `curves.csv` shows every target converged within `lc`'s budgets.
 fn same_run(dir: &Path, saved: &str, lc: &LoadedConfig, finished: bool) -> Result<bool> {
@@ -160,13 +161,14 @@ fn same_run(dir: &Path, saved: &str, lc: &LoadedConfig, finished: bool) -> Resul
 /// parse.
 fn comparable(text: &str, drop_budgets: bool) -> Option<toml::Table> {
     let mut t: toml::Table = text.parse().ok()?;
-    let stages = t.get_mut("stage").and_then(|s| s.as_array_mut())?;
-    if let Some(toml::Value::String(p)) = stages.first_mut().and_then(|s| s.get_mut("from")) {
-        *p = Path::new(p.as_str()).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
-    }
-    if drop_budgets {
-        for st in stages.iter_mut().filter_map(|s| s.as_table_mut()) {
-            st.remove("max_steps");
+    if let Some(stages) = t.get_mut("stage").and_then(|s| s.as_array_mut()) {
+        if let Some(toml::Value::String(p)) = stages.first_mut().and_then(|s| s.get_mut("from")) {
+            *p = Path::new(p.as_str()).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+        }
+        if drop_budgets {
+            for st in stages.iter_mut().filter_map(|s| s.as_table_mut()) {
+                st.remove("max_steps");
+            }
         }
     }
     Some(t)
@@ -179,7 +181,12 @@ pub fn run_complete(dir: &Path) -> Result<bool> {
     if !path.exists() {
         return Ok(false);
     }
-    let saved = RunState::read(&path)?;
+    finished(dir, &RunState::read(&path)?)
+}
+
+/// Whether the saved state of the run in `dir` is finished (see [`run_complete`]).
+fn finished(dir: &Path, saved: &RunState) -> Result<bool> {
+    let path = dir.join(files::CHECKPOINT);
     let lc = LoadedConfig::from_str(&saved.config_toml, &path.display().to_string(), dir, "check", &[])?;
     Ok(match &saved.stage {
         Some(st) if !lc.config.stage.is_empty() => st.target >= super::plan::target_count(&lc.config),
