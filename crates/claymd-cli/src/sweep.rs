@@ -214,8 +214,8 @@ enum State {
 }
 
 impl Job {
-    /// Finished: by its checkpoint, or by its kept results (`run.toml` equal to this job's
-    /// configuration and a full `curves.csv`, no checkpoint; [`results_kept`]).
+    /// Finished: by its checkpoint (a run of this job's configuration, [`checkpointed_run`]),
+    /// or by its kept results without a checkpoint ([`results_kept`]).
     pub(crate) fn complete(&self) -> bool {
         matches!(state(self), Ok(State::Done))
     }
