@@ -595,7 +595,6 @@ fn sweep_branches_from_shared_preparations_and_summarises() {
     assert_eq!(std::fs::read(moved.join("summary.csv")).unwrap(), summary_before, "the summary of the kept results");
     let o = claymd(&["sweep", g.to_str().unwrap(), "--summarize"], &dir);
     assert!(o.status.success() && stderr(&o).contains("every run of the sweep is complete"), "{}", stderr(&o));
-    // a run whose curves lack a target is not complete: it runs again, from its preparation
     // the comparison behind it: a budget that no target reached does not change a run, a
     // physical setting does
     let kept = moved.join("mu=0.0_seed=2");
@@ -643,6 +642,7 @@ fn sweep_branches_from_shared_preparations_and_summarises() {
     std::fs::write(kept.join("run.toml"), saved.replace("k_t = 100000.0", "k_t = 200000.0")).unwrap();
     assert!(!claymd::config::results_kept(&kept, &job).unwrap(), "another tangential stiffness is another run");
     std::fs::write(kept.join("run.toml"), &saved).unwrap();
+    // a run whose curves lack a target is not complete: it runs again, from its preparation
     let curves = moved.join("mu=1.0_seed=2/curves.csv");
     let text = std::fs::read_to_string(&curves).unwrap();
     let cut: Vec<&str> = text.lines().collect();
@@ -651,7 +651,8 @@ fn sweep_branches_from_shared_preparations_and_summarises() {
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
     assert_eq!(err.matches("started").count(), 2, "the cut run and its preparation only: {err}");
-    assert!(err.contains("started") && err.contains("mu=1.0_seed=2"), "{err}");
+    let cut_run = moved.canonicalize().unwrap().join("mu=1.0_seed=2");
+    assert!(err.contains(&format!("started {}\n", cut_run.display())), "the cut run is the one started: {err}");
     assert_eq!(std::fs::read_to_string(&curves).unwrap(), text, "the rerun gives the same curves");
     let _ = std::fs::remove_dir_all(&dir);
 }
