@@ -49,6 +49,11 @@ impl LoadedConfig {
     pub fn from_str(text: &str, origin: &str, base_dir: &Path, name: &str, overrides: &[String]) -> Result<Self> {
         let parse_err = |message: String| Error::ConfigParse { path: origin.to_string(), message };
         let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| parse_err(e.to_string()))?;
+        if table.contains_key("config") && table.contains_key("axes") {
+            return Err(parse_err(
+                "this is a sweep file (it has `config` and `[axes]`), not a run configuration: run it with `claymd sweep FILE` (`--dry-run` lists its runs; docs/sweep.md)".into(),
+            ));
+        }
         for o in overrides {
             apply_override(&mut table, o).map_err(parse_err)?;
         }
