@@ -39,72 +39,126 @@ struct Panel<'a> {
     marks: bool,
 }
 
-fn chart(path: &Path, p: &Panel<'_>, runs: &[RunCurve]) -> Result<(), String> {
-    init_font();
-    let pts = |r: &RunCurve| -> Vec<(f64, f64, bool)> {
-        r.rows.iter().filter(|c| c.sigma_v > 0.0 && (p.y)(c).is_finite()).map(|c| (c.sigma_v, (p.y)(c), c.converged)).collect()
-    };
-    let all: Vec<(f64, f64, bool)> = runs.iter().flat_map(pts).collect();
-    if all.is_empty() {
-        return Err("no rows with σ'_v > 0 to plot".into());
-    }
+/// An axis range (low, high).
+type Range = (f64, f64);
+
+/// The points of one run for a panel: (σ'_v, y, converged), rows with σ'_v > 0 only.
+fn points(p: &Panel<'_>, r: &RunCurve) -> Vec<(f64, f64, bool)> {
+    r.rows.iter().filter(|c| c.sigma_v > 0.0 && (p.y)(c).is_finite()).map(|c| (c.sigma_v, (p.y)(c), c.converged)).collect()
+}
+
+/// The axis ranges that hold every point of `runs`: σ'_v to whole decades, y padded by 8 %.
+fn ranges<'a>(p: &Panel<'_>, runs: impl IntoIterator<Item = &'a RunCurve>) -> Result<(Range, Range), String> {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-    for &(x, y, _) in &all {
-        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+    for r in runs {
+        for (x, y, _) in points(p, r) {
+            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+        }
+    }
+    if !x0.is_finite() {
+        return Err("no rows with σ'_v > 0 to plot".into());
     }
     let (x0, x1) = (10f64.powf(x0.log10().floor()), 10f64.powf(x1.log10().ceil().max(x0.log10().floor() + 1.0)));
     let pad = 0.08 * (y1 - y0).max(1e-3);
+    Ok(((x0, x1), (y0 - pad, y1 + pad)))
+}
+
+/// Draw one chart of `runs` into `area`, over the given axis ranges.
+fn draw(
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    title: &str,
+    p: &Panel<'_>,
+    runs: &[RunCurve],
+    (x0, x1): Range,
+    (y0, y1): Range,
+) -> Result<(), String> {
+    let mut ch = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 22))
+        .margin(14)
+        .x_label_area_size(48)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+        .map_err(|x| x.to_string())?;
+    ch.configure_mesh()
+        .x_desc("vertical effective stress σ'v (kPa, log scale)")
+        .y_desc(p.y_label)
+        .x_label_formatter(&|x| short_number(*x))
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .draw()
+        .map_err(|x| x.to_string())?;
+    for (k, r) in runs.iter().enumerate() {
+        let color = PALETTE[k % PALETTE.len()];
+        let pts = points(p, r);
+        ch.draw_series(LineSeries::new(pts.iter().map(|&(x, y, _)| (x, y)), color.stroke_width(2)))
+            .map_err(|x| x.to_string())?
+            .label(&r.label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        // converged targets filled, targets stopped at the step budget hollow
+        ch.draw_series(pts.iter().map(|&(x, y, ok)| {
+            let style = if ok { color.filled() } else { color.stroke_width(2) };
+            Circle::new((x, y), 4, style)
+        }))
+        .map_err(|x| x.to_string())?;
+        if p.marks {
+            let b = curves::branches(&r.rows);
+            for (name, idx) in [("A", b.a()), ("B", b.b()), ("C", b.c())] {
+                if let Some(i) = idx {
+                    let c = &r.rows[i];
+                    let at = (c.sigma_v, (p.y)(c));
+                    ch.draw_series([Cross::new(at, 8, BLACK.stroke_width(2))]).map_err(|x| x.to_string())?;
+                    ch.draw_series([Text::new(name.to_string(), at, ("sans-serif", 20).into_font())]).map_err(|x| x.to_string())?;
+                }
+            }
+        }
+    }
+    ch.configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(|x| x.to_string())
+}
+
+/// Write one figure of `runs` to `path` (atomically: drawn to a temporary file, then renamed).
+fn chart(path: &Path, p: &Panel<'_>, runs: &[RunCurve]) -> Result<(), String> {
+    init_font();
+    let (xr, yr) = ranges(p, runs)?;
     let tmp = path.with_extension("tmp.png");
     {
         let root = BitMapBackend::new(&tmp, (1000, 700)).into_drawing_area();
         root.fill(&WHITE).map_err(|x| x.to_string())?;
-        let mut ch = ChartBuilder::on(&root)
-            .caption(p.title, ("sans-serif", 22))
-            .margin(14)
-            .x_label_area_size(48)
-            .y_label_area_size(70)
-            .build_cartesian_2d((x0..x1).log_scale(), (y0 - pad)..(y1 + pad))
-            .map_err(|x| x.to_string())?;
-        ch.configure_mesh()
-            .x_desc("vertical effective stress σ'v (kPa, log scale)")
-            .y_desc(p.y_label)
-            .x_label_formatter(&|x| short_number(*x))
-            .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 16))
-            .draw()
-            .map_err(|x| x.to_string())?;
-        for (k, r) in runs.iter().enumerate() {
-            let color = PALETTE[k % PALETTE.len()];
-            let pts = pts(r);
-            ch.draw_series(LineSeries::new(pts.iter().map(|&(x, y, _)| (x, y)), color.stroke_width(2)))
-                .map_err(|x| x.to_string())?
-                .label(&r.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
-            // converged targets filled, targets stopped at the step budget hollow
-            ch.draw_series(pts.iter().map(|&(x, y, ok)| {
-                let style = if ok { color.filled() } else { color.stroke_width(2) };
-                Circle::new((x, y), 4, style)
-            }))
-            .map_err(|x| x.to_string())?;
-            if p.marks {
-                let b = curves::branches(&r.rows);
-                for (name, idx) in [("A", b.a()), ("B", b.b()), ("C", b.c())] {
-                    if let Some(i) = idx {
-                        let c = &r.rows[i];
-                        let at = (c.sigma_v, (p.y)(c));
-                        ch.draw_series([Cross::new(at, 8, BLACK.stroke_width(2))]).map_err(|x| x.to_string())?;
-                        ch.draw_series([Text::new(name.to_string(), at, ("sans-serif", 20).into_font())]).map_err(|x| x.to_string())?;
-                    }
-                }
-            }
+        draw(&root, p.title, p, runs, xr, yr)?;
+        root.present().map_err(|x| x.to_string())?;
+    }
+    std::fs::rename(&tmp, path).map_err(|x| x.to_string())
+}
+
+/// One group of runs drawn as a panel of a multi-panel figure, with its title.
+pub struct PanelGroup {
+    /// the panel's title (for example `friction.h_f = 0.02`)
+    pub title: String,
+    /// its runs, one line each
+    pub runs: Vec<RunCurve>,
+}
+
+/// Write one figure of `p` with a panel per group in `path`: `rows` rows of panels filled row
+/// by row, every panel on the same axes so that the panels compare by eye.
+fn panel_chart(path: &Path, p: &Panel<'_>, groups: &[PanelGroup], rows: usize) -> Result<(), String> {
+    init_font();
+    let (xr, yr) = ranges(p, groups.iter().flat_map(|g| &g.runs))?;
+    let rows = rows.clamp(1, groups.len().max(1));
+    let cols = groups.len().div_ceil(rows);
+    let tmp = path.with_extension("tmp.png");
+    {
+        let size = (800 * cols as u32, 620 * rows as u32 + 40);
+        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|x| x.to_string())?;
+        let body = root.titled(p.title, ("sans-serif", 26)).map_err(|x| x.to_string())?;
+        for (area, g) in body.split_evenly((rows, cols)).iter().zip(groups) {
+            draw(area, &g.title, p, &g.runs, xr, yr)?;
         }
-        ch.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(|x| x.to_string())?;
         root.present().map_err(|x| x.to_string())?;
     }
     std::fs::rename(&tmp, path).map_err(|x| x.to_string())
@@ -116,10 +170,9 @@ fn short_number(x: f64) -> String {
     format!("{r}")
 }
 
-/// Write the figures of `runs` into `out`; returns the files written.
-pub fn figures(out: &Path, runs: &[RunCurve]) -> Result<Vec<PathBuf>, String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let panels = [
+/// The figures, in the order of [`FIGURES`].
+fn panels() -> [Panel<'static>; 4] {
+    [
         Panel { title: "Compression curve", y_label: "void ratio e", y: |c| c.e, marks: false },
         Panel { title: "Coefficient of earth pressure at rest", y_label: "K0 = σ'h / σ'v", y: |c| c.k0, marks: false },
         Panel { title: "Fabric", y_label: "fabric tensor Φzz", y: |c| c.phi_zz, marks: false },
@@ -129,15 +182,38 @@ pub fn figures(out: &Path, runs: &[RunCurve]) -> Result<Vec<PathBuf>, String> {
             y: |c| c.e,
             marks: true,
         },
-    ];
+    ]
+}
+
+/// Write the figures of `runs` into `out`; returns the files written.
+pub fn figures(out: &Path, runs: &[RunCurve]) -> Result<Vec<PathBuf>, String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let has_loop = runs.iter().any(|r| curves::branches(&r.rows).b().is_some());
     let mut written = Vec::new();
-    for (p, name) in panels.iter().zip(FIGURES) {
+    for (p, name) in panels().iter().zip(FIGURES) {
         if p.marks && !has_loop {
             continue;
         }
         let path = out.join(name);
         chart(&path, p, runs)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// Write the figures of [`FIGURES`] with one panel per group into `out`, each named after its
+/// figure with `_by_{suffix}` before the extension (`k0_sigma_v_by_h_f.png`); `rows` rows of
+/// panels. Returns the files written.
+pub fn panel_figures(out: &Path, groups: &[PanelGroup], rows: usize, suffix: &str) -> Result<Vec<PathBuf>, String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let has_loop = groups.iter().flat_map(|g| &g.runs).any(|r| curves::branches(&r.rows).b().is_some());
+    let mut written = Vec::new();
+    for (p, name) in panels().iter().zip(FIGURES) {
+        if p.marks && !has_loop {
+            continue;
+        }
+        let path = out.join(name.replace(".png", &format!("_by_{suffix}.png")));
+        panel_chart(&path, p, groups, rows)?;
         written.push(path);
     }
     Ok(written)

@@ -574,7 +574,62 @@ fn write_summary(ex: &Expanded) -> Result<(), SweepError> {
             Err(e) => eprintln!("warning: no overlay plots: {e}"),
         }
     }
+    if let Some((groups, rows, suffix)) = panel_groups(&ex.runs, &dirs, &complete) {
+        let loaded: Result<Vec<curves_plot::PanelGroup>, String> =
+            groups.into_iter().map(|(title, dirs)| curves_plot::load(&dirs).map(|runs| curves_plot::PanelGroup { title, runs })).collect();
+        match loaded.and_then(|g| curves_plot::panel_figures(&ex.out.join("plots"), &g, rows, &suffix)) {
+            Ok(files) => files.iter().for_each(|f| eprintln!("wrote {}", f.display())),
+            Err(e) => eprintln!("warning: no panel plots: {e}"),
+        }
+    }
     Ok(())
+}
+
+/// A panel's title and the folders of its complete runs.
+type PanelRuns = (String, Vec<PathBuf>);
+
+/// The complete runs grouped for the panel figures (docs/sweep.md#outputs): with
+/// two or more axes, one panel per value of the first axis (rows) and, with three or more,
+/// of the second (columns); the lines of a panel are its runs. Returns the groups (panel
+/// title, run folders) in grid order, the number of panel rows and the file-name suffix, or
+/// `None` when fewer than two panels would have a run.
+fn panel_groups(runs: &[Run], dirs: &[PathBuf], complete: &[bool]) -> Option<(Vec<PanelRuns>, usize, String)> {
+    let axes: Vec<&str> = runs.first()?.params.iter().map(|p| p.0.as_str()).collect();
+    let by = match axes.len() {
+        0 | 1 => return None,
+        2 => 1,
+        _ => 2,
+    };
+    let short = |a: &str| a.rsplit('.').next().unwrap_or(a).to_string();
+    // every panel of the grid, in grid order, so that a missing run leaves its panel empty
+    // instead of moving the others
+    let mut groups: Vec<(Vec<String>, Vec<PathBuf>)> = Vec::new();
+    let mut firsts: Vec<String> = Vec::new();
+    for ((r, d), done) in runs.iter().zip(dirs).zip(complete) {
+        let key: Vec<String> = r.params[..by].iter().map(|p| p.1.clone()).collect();
+        if !firsts.contains(&key[0]) {
+            firsts.push(key[0].clone());
+        }
+        let g = match groups.iter().position(|g| g.0 == key) {
+            Some(k) => &mut groups[k],
+            None => {
+                groups.push((key, Vec::new()));
+                groups.last_mut()?
+            }
+        };
+        if *done {
+            g.1.push(d.clone());
+        }
+    }
+    if groups.iter().filter(|g| !g.1.is_empty()).count() < 2 {
+        return None;
+    }
+    let titled = groups
+        .into_iter()
+        .map(|(key, dirs)| (axes.iter().zip(&key).map(|(a, v)| format!("{} = {v}", short(a))).collect::<Vec<_>>().join(", "), dirs))
+        .collect();
+    let rows = if by == 2 { firsts.len() } else { 1 };
+    Some((titled, rows, axes[..by].iter().map(|a| short(a)).collect::<Vec<_>>().join("_")))
 }
 
 /// `--summarize`: the summary of what is done, and the runs still missing.
@@ -644,5 +699,54 @@ fn task(args: &SweepArgs, ex: &Expanded, id: usize) -> Result<ExitCode, SweepErr
             let lc = LoadedConfig::from_file(&job.config, &[])?;
             Ok(crate::start_run(&lc, &job.dir, true, true, false)?)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(params: &[(&str, &str)]) -> Run {
+        let params: Vec<(String, String)> = params.iter().map(|(a, v)| (a.to_string(), v.to_string())).collect();
+        Run { name: params.iter().map(|(a, v)| format!("{a}={v}")).collect::<Vec<_>>().join("_"), params, overrides: Vec::new() }
+    }
+
+    #[test]
+    fn panels_follow_the_grid_and_keep_a_missing_run_in_its_place() {
+        // preset × h_f × μ: rows by preset, columns by h_f, a line per μ
+        let mut runs = Vec::new();
+        for ph in ["ph4", "ph8"] {
+            for h in ["0.02", "0.2"] {
+                for mu in ["0.0", "1.0"] {
+                    runs.push(run(&[("preset", ph), ("friction.h_f", h), ("friction.mu", mu)]));
+                }
+            }
+        }
+        let dirs: Vec<PathBuf> = runs.iter().map(|r| PathBuf::from(&r.name)).collect();
+        // the runs of the panel ph4, h_f = 0.2 are not done yet
+        let complete: Vec<bool> = runs.iter().map(|r| !(r.params[0].1 == "ph4" && r.params[1].1 == "0.2")).collect();
+        let (groups, rows, suffix) = panel_groups(&runs, &dirs, &complete).unwrap();
+        assert_eq!((rows, suffix.as_str()), (2, "preset_h_f"));
+        let titles: Vec<&str> = groups.iter().map(|g| g.0.as_str()).collect();
+        assert_eq!(titles, ["preset = ph4, h_f = 0.02", "preset = ph4, h_f = 0.2", "preset = ph8, h_f = 0.02", "preset = ph8, h_f = 0.2"]);
+        let counts: Vec<usize> = groups.iter().map(|g| g.1.len()).collect();
+        assert_eq!(counts, [2, 0, 2, 2]);
+        assert_eq!(
+            groups[2].1,
+            [PathBuf::from("preset=ph8_friction.h_f=0.02_friction.mu=0.0"), PathBuf::from("preset=ph8_friction.h_f=0.02_friction.mu=1.0")]
+        );
+    }
+
+    #[test]
+    fn two_axes_give_one_row_of_panels_and_one_axis_none() {
+        let runs: Vec<Run> =
+            ["0.02", "0.2"].iter().flat_map(|h| ["0.0", "0.5"].map(|mu| run(&[("friction.h_f", h), ("friction.mu", mu)]))).collect();
+        let dirs: Vec<PathBuf> = runs.iter().map(|r| PathBuf::from(&r.name)).collect();
+        let (groups, rows, suffix) = panel_groups(&runs, &dirs, &[true; 4]).unwrap();
+        assert_eq!((groups.len(), rows, suffix.as_str()), (2, 1, "h_f"));
+        // only one panel with a finished run: no panel figure
+        assert!(panel_groups(&runs, &dirs, &[true, true, false, false]).is_none());
+        let one: Vec<Run> = ["0.0", "0.5"].iter().map(|mu| run(&[("friction.mu", mu)])).collect();
+        assert!(panel_groups(&one, &dirs[..2], &[true; 2]).is_none());
     }
 }

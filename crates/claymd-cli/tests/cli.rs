@@ -560,6 +560,10 @@ fn sweep_branches_from_shared_preparations_and_summarises() {
     for p in ["e_log_sigma_v.png", "unload_reload.png"] {
         assert!(out.join("plots").join(p).is_file(), "missing overlay {p}");
     }
+    // two axes: the same figures with one panel per μ, a line per seed
+    for p in ["e_log_sigma_v_by_mu.png", "k0_sigma_v_by_mu.png", "unload_reload_by_mu.png"] {
+        assert!(out.join("plots").join(p).is_file(), "missing panel figure {p}");
+    }
     // a second invocation repeats nothing
     let o = claymd(&["sweep", f.to_str().unwrap()], &dir);
     assert!(o.status.success());
