@@ -95,6 +95,13 @@ enum Command {
     Plot(curves_plot::PlotArgs),
     /// Run a parameter grid of compression experiments, with summary.csv and overlay plots
     Sweep(sweep::SweepArgs),
+    /// Print the summary figures of runs (K0 and e at the top target, C_c, C_s, loop area,
+    /// converged targets) as CSV, the columns of a sweep's summary.csv
+    Summary {
+        /// run output folders (each with curves.csv)
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+    },
     /// Write the built-in default (or a named example) as a config file to edit
     Init(init::InitArgs),
 }
@@ -338,6 +345,7 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
         Command::Init(args) => init::run(args),
         Command::Plot(args) => curves_plot::run(args),
         Command::Sweep(args) => sweep::run(args),
+        Command::Summary { dirs } => Ok(sweep::summary_cmd(&dirs)),
     }
 }
 

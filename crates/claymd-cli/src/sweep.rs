@@ -327,6 +327,27 @@ fn indices(dir: &Path) -> Result<[f64; 7], String> {
     Ok([k0, e, cc, cs, area, rows.len() as f64, conv])
 }
 
+/// `claymd summary DIR...`: the summary figures of finished runs, one CSV row per folder on
+/// stdout, with the columns of `summary.csv` (docs/outputs.md#summarycsv-claymd-sweep).
+pub fn summary_cmd(dirs: &[PathBuf]) -> ExitCode {
+    let mut ok = true;
+    println!("run,{}", SUMMARY.join(","));
+    for d in dirs {
+        match indices(d) {
+            Ok(v) => println!("{},{}", d.display(), v.iter().map(|x| fmt(*x)).collect::<Vec<_>>().join(",")),
+            Err(e) => {
+                eprintln!("error: {}: {e}", d.display());
+                ok = false;
+            }
+        }
+    }
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}
+
 const SUMMARY: [&str; 7] = ["k0_1000", "e_1000", "cc", "cs", "loop_area", "targets", "converged_targets"];
 
 fn fmt(v: f64) -> String {

@@ -564,6 +564,16 @@ fn sweep_branches_from_shared_preparations_and_summarises() {
     for p in ["e_log_sigma_v_by_mu.png", "k0_sigma_v_by_mu.png", "unload_reload_by_mu.png"] {
         assert!(out.join("plots").join(p).is_file(), "missing panel figure {p}");
     }
+    // `claymd summary` prints a finished run's row of summary.csv, and fails on a folder
+    // without curves
+    let o = claymd(&["summary", run.to_str().unwrap(), out.join("nothing").to_str().unwrap()], &dir);
+    assert!(!o.status.success() && stderr(&o).contains("nothing"), "{}", stderr(&o));
+    let printed = String::from_utf8_lossy(&o.stdout).to_string();
+    let rows: Vec<&str> = printed.lines().collect();
+    assert_eq!(rows[0], "run,k0_1000,e_1000,cc,cs,loop_area,targets,converged_targets");
+    let in_summary = lines.iter().find(|l| l.starts_with("run,mu=1.0_seed=2,")).unwrap();
+    let tail = |l: &str| l.split(',').rev().take(7).collect::<Vec<_>>().join(",");
+    assert_eq!(tail(rows[1]), tail(in_summary), "the same figures as summary.csv");
     // a second invocation repeats nothing
     let o = claymd(&["sweep", f.to_str().unwrap()], &dir);
     assert!(o.status.success());
