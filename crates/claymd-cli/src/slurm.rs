@@ -239,7 +239,7 @@ pub(crate) fn submit(ex: &Expanded, set: &[String], opts: &Options, dry_run: boo
     let exe = current_exe()?;
     let dir = ex.out.join("slurm");
     std::fs::create_dir_all(dir.join("logs")).map_err(|e| claymd::Error::io(&dir, e))?;
-    let todo_ids: Vec<usize> = ex.tasks().enumerate().filter(|(_, j)| !j.complete()).map(|(k, _)| k).collect();
+    let todo_ids: Vec<usize> = ex.tasks().enumerate().filter(|(_, j)| ex.pending(j)).map(|(k, _)| k).collect();
     let todo = todo_ids.len();
     let name = job_name(&ex.out);
     if !dry_run && todo > 0 {

@@ -167,6 +167,9 @@ pub(crate) struct Job {
     config: PathBuf,
     /// the resolved configuration written to `config`
     text: String,
+    /// a shared preparation: its branches start from its checkpoint, so its kept results
+    /// alone (a fresh clone of a study) do not make it done
+    start_point: bool,
 }
 
 /// Split a run's resolved configuration into a shared preparation (the first `shared`
@@ -215,7 +218,8 @@ enum State {
 
 impl Job {
     /// Finished: by its checkpoint (a run of this job's configuration, [`checkpointed_run`]),
-    /// or by its kept results without a checkpoint ([`results_kept`]).
+    /// or, unless it is a preparation, by its kept results without a checkpoint
+    /// ([`results_kept`]).
     pub(crate) fn complete(&self) -> bool {
         matches!(state(self), Ok(State::Done))
     }
@@ -237,7 +241,9 @@ fn state(job: &Job) -> Result<State, String> {
             )),
         };
     }
-    Ok(if results_kept(dir, &job.text).map_err(e)? { State::Done } else { State::Start })
+    // a preparation without its checkpoint is run again (bitwise the same) for its branches;
+    // [`Expanded::pending`] keeps it from running when they are all complete
+    Ok(if !job.start_point && results_kept(dir, &job.text).map_err(e)? { State::Done } else { State::Start })
 }
 
 fn spawn(job: &Job, threads: usize) -> Result<Option<std::process::Child>, String> {
@@ -444,7 +450,8 @@ impl Expanded {
 
     /// Whether a job still has work: it is not complete, and if it is a preparation, one of
     /// its branches is not complete either (a preparation whose branches are all complete,
-    /// for example the kept results of a study, is not run again).
+    /// for example the kept results of a study, is not run again; one with a branch left and
+    /// no checkpoint is, since the branch starts from its end state).
     pub(crate) fn pending(&self, job: &Job) -> bool {
         let prep = self.preps.iter().any(|(p, _)| p.dir == job.dir);
         !job.complete() && (!prep || self.jobs.iter().any(|(j, t)| branch_source(t).as_deref() == Some(job.dir.as_path()) && !j.complete()))
@@ -498,11 +505,13 @@ fn expand(args: &SweepArgs) -> Result<Expanded, SweepError> {
         } else {
             resolved
         };
-        jobs.push((Job { dir, config, text: text.clone() }, text));
+        jobs.push((Job { dir, config, text: text.clone(), start_point: false }, text));
     }
     let preps = preps
         .into_values()
-        .map(|(dir, text)| (Job { config: PathBuf::from(format!("{}.toml", dir.display())), dir, text: text.clone() }, text))
+        .map(|(dir, text)| {
+            (Job { config: PathBuf::from(format!("{}.toml", dir.display())), dir, text: text.clone(), start_point: true }, text)
+        })
         .collect();
     Ok(Expanded { file, out, sf, runs, preps, jobs })
 }

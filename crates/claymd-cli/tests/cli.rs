@@ -473,6 +473,46 @@ fn tiny_sweep(dir: &Path, out: &str) -> PathBuf {
 }
 
 #[test]
+fn a_kept_preparation_without_its_checkpoint_is_run_again_for_a_missing_branch() {
+    // a study's committed results in a fresh clone: no checkpoints anywhere, one branch not
+    // done yet. Its preparation is run again (bitwise the same) and the branch from it
+    let dir = temp_dir("sweep-fresh-clone");
+    let f = tiny_sweep(&dir, "out");
+    let o = claymd(&["sweep", f.to_str().unwrap()], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.join("out");
+    let missing = out.join("mu=1.0_seed=2");
+    let before = std::fs::read(missing.join("curves.csv")).unwrap();
+    std::fs::remove_dir_all(&missing).unwrap();
+    let mut removed = 0;
+    for p in files_under(&out) {
+        if p.file_name().is_some_and(|n| n == "checkpoint.bin") {
+            std::fs::remove_file(out.join(p)).unwrap();
+            removed += 1;
+        }
+    }
+    assert_eq!(removed, 5, "two preparations and three branches");
+    let o = claymd(&["sweep", f.to_str().unwrap()], &dir);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(err.matches("started").count(), 2, "the missing branch and its preparation only: {err}");
+    assert!(err.contains("started") && err.contains("prepared-"), "{err}");
+    assert_eq!(std::fs::read(missing.join("curves.csv")).unwrap(), before, "the branch as it was");
+    // with every branch complete, a preparation without its checkpoint is left alone
+    let mut removed = 0;
+    for p in files_under(&out) {
+        if p.file_name().is_some_and(|n| n == "checkpoint.bin") {
+            std::fs::remove_file(out.join(p)).unwrap();
+            removed += 1;
+        }
+    }
+    assert!(removed >= 2, "{removed}");
+    let o = claymd(&["sweep", f.to_str().unwrap()], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o).matches("started").count(), 0, "{}", stderr(&o));
+}
+
+#[test]
 fn a_failed_preparation_skips_only_its_own_branches() {
     // two preparations that differ in what a spent budget does: `stop` ends that preparation
     // unfinished (its isotropic target is not met in 4000 steps), `continue` finishes; the
