@@ -795,3 +795,29 @@ fn sweep_tasks_run_one_job_each_and_slurm_scripts_are_written_without_slurm() {
     assert!(dir.join("out/summary.csv").is_file());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn every_example_configuration_validates() {
+    // the run configurations under examples/ (sweep files, with their `[axes]`, are expanded
+    // by the sweep tests' own files); a renamed key or a tightened range shows up here
+    let mut stack = vec![repo().join("examples")];
+    let mut checked = 0;
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "toml") {
+                let text = std::fs::read_to_string(&p).unwrap();
+                let table: toml::Table = text.parse().unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                if table.contains_key("axes") {
+                    continue;
+                }
+                let o = claymd(&["validate", p.to_str().unwrap()], &repo());
+                assert!(o.status.success(), "{}: {}", p.display(), stderr(&o));
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 12, "only {checked} example configurations found");
+}
