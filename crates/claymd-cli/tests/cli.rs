@@ -484,13 +484,7 @@ fn a_kept_preparation_without_its_checkpoint_is_run_again_for_a_missing_branch()
     let missing = out.join("mu=1.0_seed=2");
     let before = std::fs::read(missing.join("curves.csv")).unwrap();
     std::fs::remove_dir_all(&missing).unwrap();
-    let mut removed = 0;
-    for p in files_under(&out) {
-        if p.file_name().is_some_and(|n| n == "checkpoint.bin") {
-            std::fs::remove_file(out.join(p)).unwrap();
-            removed += 1;
-        }
-    }
+    let removed = remove_checkpoints(&out);
     assert_eq!(removed, 5, "two preparations and three branches");
     let o = claymd(&["sweep", f.to_str().unwrap()], &dir);
     let err = stderr(&o);
@@ -499,13 +493,7 @@ fn a_kept_preparation_without_its_checkpoint_is_run_again_for_a_missing_branch()
     assert!(err.contains("started") && err.contains("prepared-"), "{err}");
     assert_eq!(std::fs::read(missing.join("curves.csv")).unwrap(), before, "the branch as it was");
     // with every branch complete, a preparation without its checkpoint is left alone
-    let mut removed = 0;
-    for p in files_under(&out) {
-        if p.file_name().is_some_and(|n| n == "checkpoint.bin") {
-            std::fs::remove_file(out.join(p)).unwrap();
-            removed += 1;
-        }
-    }
+    let removed = remove_checkpoints(&out);
     assert!(removed >= 2, "{removed}");
     let o = claymd(&["sweep", f.to_str().unwrap()], &dir);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -549,6 +537,15 @@ fn has_checkpoint(root: &Path) -> bool {
             p.file_name().is_some_and(|n| n == "checkpoint.bin")
         }
     })
+}
+
+/// Delete every `checkpoint.bin` under `root` (a study's results as committed); returns how many.
+fn remove_checkpoints(root: &Path) -> usize {
+    let found: Vec<PathBuf> = files_under(root).into_iter().filter(|p| p.file_name().is_some_and(|n| n == "checkpoint.bin")).collect();
+    for p in &found {
+        std::fs::remove_file(root.join(p)).unwrap();
+    }
+    found.len()
 }
 
 fn files_under(root: &Path) -> Vec<PathBuf> {
