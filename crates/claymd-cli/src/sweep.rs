@@ -618,9 +618,9 @@ fn write_summary(ex: &Expanded) -> Result<(), SweepError> {
 /// A panel's title and the folders of its complete runs.
 type PanelRuns = (String, Vec<PathBuf>);
 
-/// The complete runs grouped for the panel figures (docs/sweep.md#outputs): with
-/// two or more axes, one panel per value of the first axis (rows) and, with three or more,
-/// of the second (columns); the lines of a panel are its runs. Returns the groups (panel
+/// The complete runs grouped for the panel figures (docs/sweep.md#outputs): with two
+/// axes, one panel per value of the first, side by side; with three or more, rows by the
+/// first axis and columns by the second; the lines of a panel are its runs. Returns the groups (panel
 /// title, run folders) in grid order, the number of panel rows and the file-name suffix, or
 /// `None` when fewer than two panels would have a run.
 fn panel_groups(runs: &[Run], dirs: &[PathBuf], complete: &[bool]) -> Option<(Vec<PanelRuns>, usize, String)> {
