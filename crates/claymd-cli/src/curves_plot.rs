@@ -326,3 +326,39 @@ pub fn run(args: PlotArgs) -> Result<ExitCode, claymd::Error> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(stage: usize, target: f64, e: f64) -> CurveRow {
+        CurveRow { stage, target, sigma_v: target, k0: 0.6, e, phi_zz: 0.3, converged: true, ..Default::default() }
+    }
+
+    #[test]
+    fn panel_figures_draw_every_panel_and_leave_an_empty_one_in_place() {
+        let dir = std::env::temp_dir().join(format!("claymd-panels-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let run = |label: &str, e0: f64| RunCurve {
+            label: label.into(),
+            rows: vec![row(2, 10.0, e0), row(2, 100.0, e0 - 0.01), row(2, 1000.0, e0 - 0.03)],
+        };
+        let groups = vec![
+            PanelGroup { title: "h_f = 0.02".into(), runs: vec![run("mu = 0.0", 0.80), run("mu = 1.0", 0.82)] },
+            PanelGroup { title: "h_f = 0.2".into(), runs: Vec::new() },
+            PanelGroup { title: "h_f = 2".into(), runs: vec![run("mu = 1.0", 0.85)] },
+        ];
+        let files = panel_figures(&dir, &groups, 1, "h_f").unwrap();
+        let names: Vec<String> = files.iter().map(|f| f.file_name().unwrap().to_string_lossy().into_owned()).collect();
+        // no unload–reload figure without a loop
+        assert_eq!(names, ["e_log_sigma_v_by_h_f.png", "k0_sigma_v_by_h_f.png", "phi_zz_log_sigma_v_by_h_f.png"]);
+        for f in &files {
+            assert!(std::fs::metadata(f).unwrap().len() > 10_000, "{} is not a drawn figure", f.display());
+        }
+        assert!(!dir.join("e_log_sigma_v_by_h_f.tmp.png").exists(), "the temporary file is renamed");
+        // no panel with a point: an error, not an empty figure
+        let empty = [PanelGroup { title: "a".into(), runs: Vec::new() }, PanelGroup { title: "b".into(), runs: Vec::new() }];
+        assert!(panel_figures(&dir, &empty, 1, "x").is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
