@@ -490,7 +490,8 @@ fn a_kept_preparation_without_its_checkpoint_is_run_again_for_a_missing_branch()
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
     assert_eq!(err.matches("started").count(), 2, "the missing branch and its preparation only: {err}");
-    assert!(err.contains("started") && err.contains("prepared-"), "{err}");
+    assert!(err.lines().any(|l| l.starts_with("started") && l.contains("prepared-")), "the preparation is one of them: {err}");
+    assert!(err.lines().any(|l| l.starts_with("started") && l.ends_with("mu=1.0_seed=2")), "and the branch: {err}");
     assert_eq!(std::fs::read(missing.join("curves.csv")).unwrap(), before, "the branch as it was");
     // with every branch complete, a preparation without its checkpoint is left alone
     let removed = remove_checkpoints(&out);
