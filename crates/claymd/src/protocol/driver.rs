@@ -531,6 +531,8 @@ fn fire_box_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: Fi
         return st.close(true, means);
     }
     if it.stuck {
+        // a fresh relaxation starts at rest (its masses are estimated anew)
+        sim.come_to_rest();
         st.quasi_static.fire = None;
     }
     let out = st.budget(tg, means);

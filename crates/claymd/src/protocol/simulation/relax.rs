@@ -146,6 +146,12 @@ impl Simulation {
     /// friction spring; s_t = max(1, 2 K_k τ² / m_k), s_r = max(1, 2 K_k a_k² τ² / I_min,k),
     /// τ = dt_max Δt (FIRE's largest step), so that ω τ ≤ 1 for every particle (Gershgorin:
     /// the largest eigenvalue of M⁻¹H is at most max_k 2 K_k / M_k).
+    ///
+    /// A new estimate keeps every pseudo-velocity: v is stored as a velocity, and the angular
+    /// momentum L = s_r I ω is rescaled by s_r,new / s_r,old so that ω is kept too. (Keeping L
+    /// instead made ω jump by s_r,old / s_r,new where a contact had opened; the half step back
+    /// of a restart, which moves by the current velocities, then turned a platelet by hundreds
+    /// of times the last move, far past `dmax`, into its neighbours.)
     fn precondition(&mut self, st: &mut FireState) {
         let mut stiff = std::mem::take(&mut self.stiffness);
         self.model.stiffness(&self.system, &self.nl, &mut stiff);
@@ -161,14 +167,25 @@ impl Simulation {
             }
         }
         let tau = st.params.dt_max * st.dt0;
-        let sys = &self.system;
-        st.scale.clear();
-        st.scale.extend(stiff.iter().enumerate().map(|(k, &kk)| {
-            let sp = &sys.species[sys.particles.kind[k] as usize];
+        let n = stiff.len();
+        if st.scale.len() != n {
+            // no estimate yet: all 1
+            st.scale.clear();
+            st.scale.resize(n, (1.0, 1.0));
+        }
+        let (species, p) = (&self.system.species, &mut self.system.particles);
+        for (k, &kk) in stiff.iter().enumerate() {
+            let sp = &species[p.kind[k] as usize];
             let a = sp.radii.max_element();
             let c = 2.0 * kk * tau * tau;
-            ((c / sp.mass).max(1.0), (c * a * a / sp.inertia.min_element()).max(1.0))
-        }));
+            let new = ((c / sp.mass).max(1.0), (c * a * a / sp.inertia.min_element()).max(1.0));
+            // ω = I⁻¹L / s_r kept across the new estimate
+            let s_old = st.scale[k].1;
+            if new.1 != s_old {
+                p.angmom[k] *= new.1 / s_old;
+            }
+            st.scale[k] = new;
+        }
         self.stiffness = stiff;
     }
 
@@ -441,4 +458,60 @@ pub struct FireIteration {
     /// `fire-box`: the mean configurational stress of the controlled axes after it (kPa;
     /// 0 at a fixed box)
     pub stress: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::LoadedConfig;
+
+    /// Two platelets face to face, 20 µm box, the pH 8 preset: `dz` apart along z.
+    fn pair(dz: f64) -> Simulation {
+        let dir = std::env::temp_dir().join(format!("claymd-precondition-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let data = format!(
+            "pair\n\n2 atoms\n2 ellipsoids\n1 atom types\n\n0 20 xlo xhi\n0 20 ylo yhi\n0 20 zlo zhi\n\nAtoms\n\n\
+             1 1 1 2.6 10 10 10\n2 1 1 2.6 10.3 10.1 {}\n\nEllipsoids\n\n1 2 2 0.2 1 0 0 0\n2 2 2 0.2 0.9998 0.02 0 0\n",
+            10.0 + dz
+        );
+        std::fs::write(dir.join("pair.data"), data).unwrap();
+        let cfg = "[system]\ndata = \"pair.data\"\n[interaction]\nkind = \"clay\"\npreset = \"kaolinite-ph8\"\n\
+                   [friction]\nmu = 1.0\nh_f = 0.2\n[integrator]\ntimestep = 0.00002\n[neighbor]\nskin = 0.1\n";
+        let lc = LoadedConfig::from_str(cfg, "<test>", &dir, "t", &[]).unwrap();
+        let (plan, sys) = lc.prepare().unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut sim = Simulation::new(&plan, sys);
+        sim.setup().unwrap();
+        sim
+    }
+
+    /// FIRE's pseudo-velocities: v and ω = I⁻¹L / s_r per particle.
+    fn pseudo_velocities(sim: &Simulation, st: &FireState) -> Vec<(DVec3, DVec3)> {
+        (0..sim.system.len()).map(|k| (sim.system.particles.v[k], sim.system.omega(k) / st.scale.get(k).map_or(1.0, |s| s.1))).collect()
+    }
+
+    #[test]
+    fn a_new_stiffness_estimate_keeps_the_pseudo_velocities() {
+        let mut sim = pair(0.25);
+        let p = &mut sim.system.particles;
+        p.v = vec![DVec3::new(0.01, -0.02, 0.005), DVec3::new(-0.003, 0.0, 0.02)];
+        p.angmom = vec![DVec3::new(3e-4, -2e-4, 1e-4), DVec3::new(-1e-4, 5e-4, 2e-4)];
+        let mut st = FireState::new(FireParams { dt_max: 1000.0, ..FireParams::default() }, sim.dt);
+        let close = |a: &[(DVec3, DVec3)], b: &[(DVec3, DVec3)]| {
+            a.iter().zip(b).all(|(x, y)| (x.0 - y.0).length() <= 1e-12 * y.0.length() && (x.1 - y.1).length() <= 1e-12 * y.1.length())
+        };
+        // the first estimate, from the particles' own masses: stiff contacts, s_r ≫ 1
+        let before = pseudo_velocities(&sim, &st);
+        sim.precondition(&mut st);
+        assert!(st.scale.iter().all(|s| s.0 > 1.0 && s.1 > 10.0), "the pair is stiff: {:?}", st.scale);
+        let stiff = pseudo_velocities(&sim, &st);
+        assert!(close(&stiff, &before), "first estimate: {stiff:?} against {before:?}");
+        // the contact opens: back to the own masses (s = 1), the pseudo-velocities unchanged
+        sim.system.particles.x[1].z += 5.0;
+        sim.rebuild_now().unwrap();
+        sim.precondition(&mut st);
+        assert_eq!(st.scale, vec![(1.0, 1.0); 2], "apart, nothing is stiff");
+        let free = pseudo_velocities(&sim, &st);
+        assert!(close(&free, &stiff), "contact opened: {free:?} against {stiff:?}");
+    }
 }
