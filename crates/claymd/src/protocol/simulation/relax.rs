@@ -370,13 +370,34 @@ impl Simulation {
         // no point of a particle moves more than dmax in one iteration
         let h = if reach > params.dmax { dt * params.dmax / reach } else { dt };
         st.last_step = h;
+        // the largest move of a point of a particle in this iteration, half step back included
+        let mut worst = (0, 0.0);
         for (k, m) in moved.iter_mut().enumerate() {
+            let rim = self.rim(k);
             let p = &mut self.system.particles;
             let (dx, dw) = (h * p.v[k], h * omega[k]);
             p.x[k] += dx;
             p.q[k] = rotated(p.q[k], dw);
             m.0 += dx;
             m.1 += dw;
+            let jump = m.0.length() + rim * m.1.length();
+            if jump > worst.1 {
+                worst = (k, jump);
+            }
+        }
+        // the step is cut to dmax and the half step back undoes half of the last one: more
+        // than 2 dmax means the pseudo-dynamics has come apart (a blow-up); stop before the
+        // forces of the broken state are taken (the last checkpoint stays the good one)
+        if worst.1 > 2.0 * params.dmax {
+            let (k, jump) = worst;
+            return Err(Error::Unstable {
+                step: self.system.step,
+                particle: self.system.particles.id[k],
+                what: format!(
+                    "moved {jump:.3e} µm in one FIRE iteration, more than twice dmax = {} µm: the relaxation has blown up",
+                    params.dmax
+                ),
+            });
         }
         let mut eps = DVec3::ZERO;
         if let Some(b) = box_dof {
@@ -467,7 +488,9 @@ mod tests {
 
     /// Two platelets face to face, 20 µm box, the pH 8 preset: `dz` apart along z.
     fn pair(dz: f64) -> Simulation {
-        let dir = std::env::temp_dir().join(format!("claymd-precondition-{}", std::process::id()));
+        static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("claymd-fire-pair-{}-{call}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let data = format!(
             "pair\n\n2 atoms\n2 ellipsoids\n1 atom types\n\n0 20 xlo xhi\n0 20 ylo yhi\n0 20 zlo zhi\n\nAtoms\n\n\
@@ -513,5 +536,30 @@ mod tests {
         assert_eq!(st.scale, vec![(1.0, 1.0); 2], "apart, nothing is stiff");
         let free = pseudo_velocities(&sim, &st);
         assert!(close(&free, &stiff), "contact opened: {free:?} against {stiff:?}");
+    }
+
+    #[test]
+    fn a_fire_move_past_dmax_is_reported_as_a_blow_up() {
+        let mut sim = pair(0.25);
+        // an angular momentum against the torque, far too large for the last step: the half
+        // step back of the restart would turn the platelet by ≈ 0.5 rad
+        let tau = sim.system.particles.torque[1];
+        assert!(tau.length() > 0.0, "the tilted pair has a torque");
+        sim.system.particles.angmom[1] = -1e4 * tau.normalize();
+        let mut st = FireState::new(FireParams { preconditioner: Preconditioner::None, ..FireParams::default() }, sim.dt);
+        st.last_step = st.dt;
+        match sim.fire_step(&mut st, None) {
+            Err(Error::Unstable { particle, what, .. }) => {
+                assert_eq!(particle, 2);
+                assert!(what.contains("dmax"), "{what}");
+            }
+            other => panic!("a blow-up was not reported: {other:?}"),
+        }
+        // the same pair at rest relaxes without a report
+        let mut sim = pair(0.25);
+        let mut st = FireState::new(FireParams { dt_max: 1000.0, ..FireParams::default() }, sim.dt);
+        for _ in 0..2000 {
+            sim.fire_step(&mut st, None).unwrap();
+        }
     }
 }
