@@ -417,9 +417,12 @@ fn a_fire_target_under_tension_is_handed_to_fire_box() {
     let (reason, st, sigma_i) = run("increment");
     assert_eq!(reason, StopReason::BudgetSpent);
     assert!(!st.quasi_static.boxed && st.quasi_static.increments > boxed_after, "increments go on: {:?}", st.quasi_static);
-    // the compressive increments squeeze the bonded stacks far past the target
-    eprintln!("stress at the stop: {sigma:?} (fire-box), {sigma_i:?} (increments)");
-    assert!(sigma_i.z > 100.0 * 0.047, "{sigma_i:?}");
+    // the compressive increments do not find the target: the last state they judged (relaxed
+    // after an increment) is more than ten tolerances from it, under tension or squeezed past
+    // it (the stress at the stop is mid-relaxation, a point of FIRE's path: not judged)
+    eprintln!("stress at the stop: {sigma:?} (fire-box), {sigma_i:?} (increments); {:?}", st.quasi_static);
+    let (_, judged) = st.quasi_static.last.expect("an increment was judged");
+    assert!((judged - 0.047).abs() > 10.0 * 0.01 * 0.047, "judged {judged} kPa, the target 0.047 kPa");
     // the repulsive pH 8 columns never pull on the box: increments, no hand-over
     let (reason, st, _) = run_at("kaolinite-ph8", "fire-box");
     assert_eq!((reason, st.target), (StopReason::BudgetSpent, 0), "stopped inside the isotropic target");
