@@ -27,6 +27,9 @@ pub struct RunCurve {
     pub label: String,
     /// its rows
     pub rows: Vec<CurveRow>,
+    /// its colour's index in the palette (None: its place in the figure), so that a value
+    /// keeps its colour in every panel of a panel figure
+    pub color: Option<usize>,
 }
 
 /// File names of the figures.
@@ -88,7 +91,7 @@ fn draw(
         .draw()
         .map_err(|x| x.to_string())?;
     for (k, r) in runs.iter().enumerate() {
-        let color = PALETTE[k % PALETTE.len()];
+        let color = PALETTE[r.color.unwrap_or(k) % PALETTE.len()];
         let pts = points(p, r);
         ch.draw_series(LineSeries::new(pts.iter().map(|&(x, y, _)| (x, y)), color.stroke_width(2)))
             .map_err(|x| x.to_string())?
@@ -298,7 +301,18 @@ pub fn load(dirs: &[PathBuf]) -> Result<Vec<RunCurve>, String> {
         .zip(labels)
         .map(|(d, label)| {
             let rows = claymd::io::curves::read(&d.join("curves.csv")).map_err(|e| e.to_string())?;
-            Ok(RunCurve { label, rows })
+            Ok(RunCurve { label, rows, color: None })
+        })
+        .collect()
+}
+
+/// Read runs whose labels and colours are given: (folder, legend label, palette index).
+pub fn load_labelled(items: &[(PathBuf, String, usize)]) -> Result<Vec<RunCurve>, String> {
+    items
+        .iter()
+        .map(|(d, label, color)| {
+            let rows = claymd::io::curves::read(&d.join("curves.csv")).map_err(|e| e.to_string())?;
+            Ok(RunCurve { label: label.clone(), rows, color: Some(*color) })
         })
         .collect()
 }
@@ -342,6 +356,7 @@ mod tests {
         let run = |label: &str, e0: f64| RunCurve {
             label: label.into(),
             rows: vec![row(2, 10.0, e0), row(2, 100.0, e0 - 0.01), row(2, 1000.0, e0 - 0.03)],
+            color: Some(if label.ends_with("0.0") { 0 } else { 1 }),
         };
         let groups = vec![
             PanelGroup { title: "h_f = 0.02".into(), runs: vec![run("mu = 0.0", 0.80), run("mu = 1.0", 0.82)] },

@@ -605,8 +605,10 @@ fn write_summary(ex: &Expanded) -> Result<(), SweepError> {
         }
     }
     if let Some((groups, rows, suffix)) = panel_groups(&ex.runs, &dirs, &complete) {
-        let loaded: Result<Vec<curves_plot::PanelGroup>, String> =
-            groups.into_iter().map(|(title, dirs)| curves_plot::load(&dirs).map(|runs| curves_plot::PanelGroup { title, runs })).collect();
+        let loaded: Result<Vec<curves_plot::PanelGroup>, String> = groups
+            .into_iter()
+            .map(|(title, runs)| curves_plot::load_labelled(&runs).map(|runs| curves_plot::PanelGroup { title, runs }))
+            .collect();
         match loaded.and_then(|g| curves_plot::panel_figures(&ex.out.join("plots"), &g, rows, &suffix)) {
             Ok(files) => files.iter().for_each(|f| eprintln!("wrote {}", f.display())),
             Err(e) => eprintln!("warning: no panel plots: {e}"),
@@ -615,8 +617,12 @@ fn write_summary(ex: &Expanded) -> Result<(), SweepError> {
     Ok(())
 }
 
-/// A panel's title and the folders of its complete runs.
-type PanelRuns = (String, Vec<PathBuf>);
+/// A panel's title and its complete runs: (folder, legend label, palette index), the label
+/// and colour those of the values of the axes the panels do not split (the same in every panel).
+type PanelRuns = (String, Vec<PanelLine>);
+
+/// One line of a panel: (run folder, legend label, palette index).
+type PanelLine = (PathBuf, String, usize);
 
 /// The complete runs grouped for the panel figures (docs/sweep.md#outputs): with two
 /// axes, one panel per value of the first, side by side; with three or more, rows by the
@@ -633,10 +639,23 @@ fn panel_groups(runs: &[Run], dirs: &[PathBuf], complete: &[bool]) -> Option<(Ve
     let short = |a: &str| a.rsplit('.').next().unwrap_or(a).to_string();
     // every panel of the grid, in grid order, so that a missing run leaves its panel empty
     // instead of moving the others
-    let mut groups: Vec<(Vec<String>, Vec<PathBuf>)> = Vec::new();
+    let mut groups: Vec<(Vec<String>, Vec<PanelLine>)> = Vec::new();
     let mut firsts: Vec<String> = Vec::new();
+    // the lines: one per combination of the other axes' values, in grid order
+    let mut lines: Vec<Vec<String>> = Vec::new();
+    // a line's label: the other axes by their last two components (`friction.mu = 1.0`)
+    let last_two = |a: &str| {
+        let parts: Vec<&str> = a.split('.').collect();
+        parts[parts.len().saturating_sub(2)..].join(".")
+    };
     for ((r, d), done) in runs.iter().zip(dirs).zip(complete) {
         let key: Vec<String> = r.params[..by].iter().map(|p| p.1.clone()).collect();
+        let rest: Vec<String> = r.params[by..].iter().map(|p| p.1.clone()).collect();
+        let line = lines.iter().position(|l| *l == rest).unwrap_or_else(|| {
+            lines.push(rest);
+            lines.len() - 1
+        });
+        let label = r.params[by..].iter().map(|(a, v)| format!("{} = {v}", last_two(a))).collect::<Vec<_>>().join(", ");
         if !firsts.contains(&key[0]) {
             firsts.push(key[0].clone());
         }
@@ -648,7 +667,7 @@ fn panel_groups(runs: &[Run], dirs: &[PathBuf], complete: &[bool]) -> Option<(Ve
             }
         };
         if *done {
-            g.1.push(d.clone());
+            g.1.push((d.clone(), label, line));
         }
     }
     if groups.iter().filter(|g| !g.1.is_empty()).count() < 2 {
@@ -763,7 +782,10 @@ mod tests {
         assert_eq!(counts, [2, 0, 2, 2]);
         assert_eq!(
             groups[2].1,
-            [PathBuf::from("preset=ph8_friction.h_f=0.02_friction.mu=0.0"), PathBuf::from("preset=ph8_friction.h_f=0.02_friction.mu=1.0")]
+            [
+                (PathBuf::from("preset=ph8_friction.h_f=0.02_friction.mu=0.0"), "friction.mu = 0.0".to_string(), 0),
+                (PathBuf::from("preset=ph8_friction.h_f=0.02_friction.mu=1.0"), "friction.mu = 1.0".to_string(), 1)
+            ]
         );
     }
 
@@ -774,6 +796,9 @@ mod tests {
         let dirs: Vec<PathBuf> = runs.iter().map(|r| PathBuf::from(&r.name)).collect();
         let (groups, rows, suffix) = panel_groups(&runs, &dirs, &[true; 4]).unwrap();
         assert_eq!((groups.len(), rows, suffix.as_str()), (2, 1, "h_f"));
+        // a value of μ keeps its label and colour in every panel, even where it is alone
+        let (done, _, _) = panel_groups(&runs, &dirs, &[true, true, false, true]).unwrap();
+        assert_eq!(done[1].1, [(dirs[3].clone(), "friction.mu = 0.5".to_string(), 1)]);
         // only one panel with a finished run: no panel figure
         assert!(panel_groups(&runs, &dirs, &[true, true, false, false]).is_none());
         let one: Vec<Run> = ["0.0", "0.5"].iter().map(|mu| run(&[("friction.mu", mu)])).collect();
