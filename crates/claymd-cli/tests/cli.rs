@@ -96,9 +96,12 @@ fn default_run_is_a_compression_experiment_with_curves_figures_and_pictures() {
 #[test]
 fn the_built_in_default_reaches_every_target_in_equilibrium() {
     // the whole built-in default, as `claymd run` gives it (about 5 minutes on 2 cores): every
-    // target converged, the isotropic stage at p' = 0.1 kPa, swelling on unloading (small with
-    // the curvature-core presets, C_s = +4.6e-5, and the same on any machine: the run is
-    // bitwise deterministic; docs/model.md#numerical-convergence on its scatter)
+    // target converged, the isotropic stage at p' = 0.1 kPa, and friction holding the sample
+    // on unloading: C_s ≈ 0 (−7.4e-6 since 2026-12-18's FIRE fix, −7.3e-6 with bounds a
+    // hundred times tighter; its sign changes with FIRE's path, −6e-5 … +5e-5 over the
+    // numerics of docs/model.md#numerical-convergence, so a sign is not what this sample
+    // resolves), far below the loading's C_c and without the creep-driven compaction of
+    // unconverged targets (C_s ≈ −1e-3 and below before the quasi-static issue)
     let dir = temp_dir("default-full");
     let o = claymd(&["run", "--quiet"], &dir);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -117,7 +120,8 @@ fn the_built_in_default_reaches_every_target_in_equilibrium() {
     }
     let b = claymd::analysis::curves::branches(&rows);
     let cs = claymd::analysis::curves::swelling_index(&rows, &b).unwrap();
-    assert!(cs > 0.0, "the sample swells on unloading: C_s = {cs}");
+    let cc = claymd::analysis::curves::compression_index(&rows, &b, 100.0, 1000.0).unwrap();
+    assert!(cs > -1e-4 && cs.abs() < 0.05 * cc, "friction holds the sample on unloading: C_s = {cs}, C_c = {cc}");
     assert!(col(lines[8], "w_friction") > 0.0, "friction acted in the loading stage");
     let _ = std::fs::remove_dir_all(&dir);
 }
