@@ -61,7 +61,11 @@ fn ranges<'a>(p: &Panel<'_>, runs: impl IntoIterator<Item = &'a RunCurve>) -> Re
     if !x0.is_finite() {
         return Err("no rows with σ'_v > 0 to plot".into());
     }
-    let (x0, x1) = (10f64.powf(x0.log10().floor()), 10f64.powf(x1.log10().ceil().max(x0.log10().floor() + 1.0)));
+    // whole decades, with 2 % of slack so that a measured 1000.003 kPa (a target met within its
+    // tolerance) does not open a decade of its own; the axis still holds every point
+    let slack = 1.02f64.log10();
+    let (d0, d1) = ((x0.log10() + slack).floor(), (x1.log10() - slack).ceil());
+    let (x0, x1) = ((10f64.powf(d0)).min(x0), 10f64.powf(d1.max(d0 + 1.0)).max(x1));
     let pad = 0.08 * (y1 - y0).max(1e-3);
     Ok(((x0, x1), (y0 - pad, y1 + pad)))
 }
@@ -347,6 +351,18 @@ mod tests {
 
     fn row(stage: usize, target: f64, e: f64) -> CurveRow {
         CurveRow { stage, target, sigma_v: target, k0: 0.6, e, phi_zz: 0.3, converged: true, ..Default::default() }
+    }
+
+    #[test]
+    fn the_stress_axis_spans_whole_decades_without_opening_one_for_a_target_met_just_above() {
+        let p = &panels()[0];
+        let run = |s: &[f64]| RunCurve { label: "r".into(), rows: s.iter().map(|&x| row(2, x, 0.8)).collect(), color: None };
+        let (x, _) = ranges(p, [&run(&[9.97, 100.0, 1000.003])]).unwrap();
+        assert_eq!(x, (9.97, 1000.003), "within 2 % of a decade: the decade, stretched to the point");
+        let (x, _) = ranges(p, [&run(&[15.8, 1100.0])]).unwrap();
+        assert_eq!(x, (10.0, 10000.0), "past it: the next decade");
+        let (x, _) = ranges(p, [&run(&[0.1, 1000.0])]).unwrap();
+        assert!((x.0 - 0.1).abs() < 1e-15 && x.1 == 1000.0, "{x:?}");
     }
 
     #[test]
