@@ -293,7 +293,7 @@ pub fn labels(dirs: &[PathBuf]) -> Vec<String> {
 }
 
 /// The last two components of a dotted key (`stage[2].friction.mu` → `friction.mu`).
-fn short(k: &str) -> String {
+pub fn short(k: &str) -> String {
     let parts: Vec<&str> = k.split('.').collect();
     parts[parts.len().saturating_sub(2)..].join(".")
 }

@@ -643,11 +643,6 @@ fn panel_groups(runs: &[Run], dirs: &[PathBuf], complete: &[bool]) -> Option<(Ve
     let mut firsts: Vec<String> = Vec::new();
     // the lines: one per combination of the other axes' values, in grid order
     let mut lines: Vec<Vec<String>> = Vec::new();
-    // a line's label: the other axes by their last two components (`friction.mu = 1.0`)
-    let last_two = |a: &str| {
-        let parts: Vec<&str> = a.split('.').collect();
-        parts[parts.len().saturating_sub(2)..].join(".")
-    };
     for ((r, d), done) in runs.iter().zip(dirs).zip(complete) {
         let key: Vec<String> = r.params[..by].iter().map(|p| p.1.clone()).collect();
         let rest: Vec<String> = r.params[by..].iter().map(|p| p.1.clone()).collect();
@@ -655,7 +650,8 @@ fn panel_groups(runs: &[Run], dirs: &[PathBuf], complete: &[bool]) -> Option<(Ve
             lines.push(rest);
             lines.len() - 1
         });
-        let label = r.params[by..].iter().map(|(a, v)| format!("{} = {v}", last_two(a))).collect::<Vec<_>>().join(", ");
+        // a line's label: the other axes as the legends of `claymd plot` name them (`friction.mu = 1.0`)
+        let label = r.params[by..].iter().map(|(a, v)| format!("{} = {v}", curves_plot::short(a))).collect::<Vec<_>>().join(", ");
         if !firsts.contains(&key[0]) {
             firsts.push(key[0].clone());
         }

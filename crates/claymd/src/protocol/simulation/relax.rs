@@ -150,8 +150,8 @@ impl Simulation {
     /// A new estimate keeps every pseudo-velocity: v is stored as a velocity, and the angular
     /// momentum L = s_r I ω is rescaled by s_r,new / s_r,old so that ω is kept too. (Keeping L
     /// instead made ω jump by s_r,old / s_r,new where a contact had opened; the half step back
-    /// of a restart, which moves by the current velocities, then turned a platelet by hundreds
-    /// of times the last move, far past `dmax`, into its neighbours.)
+    /// of a restart, which moves by the current velocities, then turned a platelet far past
+    /// `dmax` (19 times it, in the case that found it) into its neighbours.)
     fn precondition(&mut self, st: &mut FireState) {
         let mut stiff = std::mem::take(&mut self.stiffness);
         self.model.stiffness(&self.system, &self.nl, &mut stiff);
