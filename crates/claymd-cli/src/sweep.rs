@@ -707,9 +707,17 @@ fn task(args: &SweepArgs, ex: &Expanded, id: usize) -> Result<ExitCode, SweepErr
         .into());
     };
     // the configuration was written when the sweep was submitted; a changed sweep file or
-    // --set list would make this task run something else than its neighbours
+    // --set list would make this task run something else than its neighbours. A task run by
+    // hand in a fresh clone (no submission) writes its own.
     match std::fs::read_to_string(&job.config) {
         Ok(t) if t == *text => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            if let Some(d) = job.config.parent() {
+                std::fs::create_dir_all(d).map_err(|e| claymd::Error::io(d, e))?;
+            }
+            write_atomic(&job.config, text.as_bytes())?;
+            eprintln!("wrote {}", job.config.display());
+        }
         Ok(_) => {
             return Err(format!(
                 "{}: differs from what {} now gives (was the sweep file or --set changed?); submit the sweep again",
@@ -718,11 +726,7 @@ fn task(args: &SweepArgs, ex: &Expanded, id: usize) -> Result<ExitCode, SweepErr
             )
             .into())
         }
-        Err(_) => {
-            return Err(
-                format!("{}: not found; write it with `claymd sweep {} --slurm` first", job.config.display(), ex.file.display()).into()
-            )
-        }
+        Err(e) => return Err(claymd::Error::io(&job.config, e).into()),
     }
     let threads = match args.threads {
         Some(t) => t,

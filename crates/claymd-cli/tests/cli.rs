@@ -778,11 +778,18 @@ fn sweep_tasks_run_one_job_each_and_slurm_scripts_are_written_without_slurm() {
     );
     let submit = std::fs::read_to_string(slurm.join("submit.sh")).unwrap();
     assert!(submit.contains("--array=0-1%2 sweep.sbatch") && submit.contains("--array=2-5%2 --dependency=afterok:$prep"), "{submit}");
-    // a task runs exactly its job: task 0 is the first preparation
+    // a task runs exactly its job: task 0 is the first preparation; one run by hand where
+    // nothing was submitted writes its configuration itself
+    for e in std::fs::read_dir(dir.join("out")).unwrap() {
+        let p = e.unwrap().path();
+        if p.file_name().unwrap().to_string_lossy().starts_with("prepared-") && p.extension().is_some_and(|x| x == "toml") {
+            std::fs::remove_file(p).unwrap();
+        }
+    }
     let o = claymd(&["sweep", f, "--task", "9"], &dir);
     assert!(!o.status.success() && stderr(&o).contains("the sweep has tasks 0 to 5 (2 preparation(s), then 4 run(s))"), "{}", stderr(&o));
     let o = claymd(&["sweep", f, "--task", "0", "--set", "output.thermo_every=50"], &dir);
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o.status.success() && stderr(&o).contains("wrote "), "{}", stderr(&o));
     let preps = std::fs::read_dir(dir.join("out"))
         .unwrap()
         .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with("prepared-"))
