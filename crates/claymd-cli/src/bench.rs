@@ -47,6 +47,15 @@ pub struct BenchArgs {
     /// rest of the forces, checks) and print the split
     #[arg(long)]
     profile: bool,
+    /// clay and run cases: time a second copy of the case with these overrides added to
+    /// --set (e.g. friction.mu=0.5), stepped in turn with the first in blocks of --block
+    /// steps, and print the cost of the overrides. The machine's speed drifts over seconds;
+    /// alternating blocks see the same drift, so their ratio keeps only the cost
+    #[arg(long = "paired-set", value_name = "KEY.PATH=VALUE")]
+    paired_set: Vec<String>,
+    /// steps per block with --paired-set
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..))]
+    block: u64,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -77,7 +86,11 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, claymd::Error> {
             return Err(claymd::Error::Protocol("bench --case run needs --from DIR (a run folder with a checkpoint)".into()));
         };
         for &t in &a.threads {
-            measure(&a, "run", t, || from_run(dir, &a.set))?;
+            if a.paired_set.is_empty() {
+                measure(&a, "run", t, || from_run(dir, &a.set))?;
+            } else {
+                measure_paired(&a, "run", t, |b| from_run(dir, &b))?;
+            }
         }
         return Ok(ExitCode::SUCCESS);
     }
@@ -89,6 +102,9 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, claymd::Error> {
     } else {
         (a.particles.iter().map(|&n| gb_side(n)).collect(), a.particles.iter().map(|&n| clay_layout(n)).collect())
     };
+    if !a.paired_set.is_empty() && a.case != Case::Clay {
+        return Err(claymd::Error::Protocol("--paired-set is for --case clay and --case run".into()));
+    }
     if a.case != Case::Clay {
         for &n in &sides {
             for &t in &a.threads {
@@ -99,7 +115,11 @@ pub fn run(a: BenchArgs) -> Result<ExitCode, claymd::Error> {
     if a.case != Case::GayBerne {
         for &(cols, per_col) in &columns {
             for &t in &a.threads {
-                measure(&a, "clay-columns-ph8", t, || clay_dense_ordered(cols, per_col, 300.0, &a.set, a.shuffle))?;
+                if a.paired_set.is_empty() {
+                    measure(&a, "clay-columns-ph8", t, || clay_dense_ordered(cols, per_col, 300.0, &a.set, a.shuffle))?;
+                } else {
+                    measure_paired(&a, "clay-columns-ph8", t, |b| clay_dense_ordered(cols, per_col, 300.0, &b, a.shuffle))?;
+                }
             }
         }
     }
@@ -210,6 +230,81 @@ fn measure(
                 p.phases().iter().map(|&(_, label, t)| format!("{label} {:.1} ({:.0})", per_step_us(t), share(t))).collect();
             out(format!("  per step (µs, %): {}; {} rebuilds", parts.join(", "), p.rebuilds));
         }
+    }
+    Ok(())
+}
+
+/// `--paired-set`: the case built twice, with `--set` (A) and with `--set` and `--paired-set`
+/// (B), warmed up, then stepped in turn, `--block` steps of A and `--block` steps of B, until
+/// each has done `--steps`. Prints both rates, the cost B/A − 1 from the total times, and the
+/// median and quartiles of the cost over the block pairs.
+fn measure_paired(
+    a: &BenchArgs,
+    name: &str,
+    threads: usize,
+    make: impl Fn(Vec<String>) -> Result<Simulation, claymd::Error> + Send + Sync,
+) -> Result<(), claymd::Error> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+    let (np, ta, tb, mut costs) = pool.install(|| -> Result<(usize, f64, f64, Vec<f64>), claymd::Error> {
+        let mut sa = make(a.set.clone())?;
+        let mut sb = make(a.set.iter().chain(&a.paired_set).cloned().collect())?;
+        for _ in 0..20 {
+            sa.step()?;
+            sb.step()?;
+        }
+        let (mut ta, mut tb, mut costs) = (0.0, 0.0, Vec::new());
+        let mut done = 0;
+        while done < a.steps {
+            let k = a.block.min(a.steps - done);
+            let time = |sim: &mut Simulation| -> Result<f64, claymd::Error> {
+                let t0 = std::time::Instant::now();
+                for _ in 0..k {
+                    sim.step()?;
+                }
+                Ok(t0.elapsed().as_secs_f64())
+            };
+            let (da, db) = (time(&mut sa)?, time(&mut sb)?);
+            ta += da;
+            tb += db;
+            costs.push(db / da - 1.0);
+            done += k;
+        }
+        Ok((sa.system().len(), ta, tb, costs))
+    })?;
+    costs.sort_by(f64::total_cmp);
+    let q = |f: f64| costs[((costs.len() - 1) as f64 * f).round() as usize];
+    let rate = |t: f64| np as f64 * a.steps as f64 / t;
+    let pct = |c: f64| format!("{:+.1} %", 100.0 * c);
+    if a.json {
+        out(format!(
+            "{}",
+            serde_json::json!({
+                "name": name,
+                "particles": np,
+                "threads": threads,
+                "steps": a.steps,
+                "block": a.block,
+                "paired_set": a.paired_set,
+                "particle_steps_per_s": rate(ta),
+                "paired_particle_steps_per_s": rate(tb),
+                "cost": tb / ta - 1.0,
+                "cost_block_median": q(0.5),
+                "cost_block_quartiles": [q(0.25), q(0.75)],
+            })
+        ));
+    } else {
+        out(format!(
+            "{name:<20} N={np:>7}  threads={threads}  steps={} in blocks of {}: {:.3e} particle-steps/s, with {} {:.3e}; cost {} (block pairs: median {}, quartiles {} … {})",
+            a.steps,
+            a.block,
+            rate(ta),
+            a.paired_set.join(" "),
+            rate(tb),
+            pct(tb / ta - 1.0),
+            pct(q(0.5)),
+            pct(q(0.25)),
+            pct(q(0.75)),
+        ));
     }
     Ok(())
 }

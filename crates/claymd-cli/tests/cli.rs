@@ -90,6 +90,38 @@ fn default_run_is_a_compression_experiment_with_curves_figures_and_pictures() {
     assert!(j["pairs_per_particle"].as_f64().unwrap() > 1.0, "a compressed sample: {j}");
     let o = claymd(&["bench", "--case", "run", "--steps", "5"], &dir);
     assert!(!o.status.success() && stderr(&o).contains("--from DIR"), "{}", stderr(&o));
+    // the same case paired with itself less friction, stepped in alternating blocks
+    let o = claymd(
+        &[
+            "bench",
+            "--case",
+            "run",
+            "--from",
+            "runs/default",
+            "--steps",
+            "6",
+            "--block",
+            "2",
+            "--threads",
+            "1",
+            "--paired-set",
+            "friction.mu=0.0",
+            "--json",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        (j["particles"].as_u64(), j["block"].as_u64(), j["paired_set"][0].as_str()),
+        (Some(288), Some(2), Some("friction.mu=0.0")),
+        "{j}"
+    );
+    let (a, b, cost) =
+        (j["particle_steps_per_s"].as_f64().unwrap(), j["paired_particle_steps_per_s"].as_f64().unwrap(), j["cost"].as_f64().unwrap());
+    assert!(a > 0.0 && b > 0.0 && (cost - (a / b - 1.0)).abs() < 1e-9 * (1.0 + cost.abs()), "{j}");
+    let o = claymd(&["bench", "--case", "gay-berne", "--paired-set", "friction.mu=0.5"], &dir);
+    assert!(!o.status.success() && stderr(&o).contains("--paired-set is for --case clay and --case run"), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
