@@ -195,27 +195,21 @@ fn measure(
         serde_json::Value::Object(m)
     });
     if a.json {
-        out(format!(
-            "{}",
-            serde_json::json!({
-                "name": name,
-                "particles": np,
-                "threads": threads,
-                "steps": a.steps,
-                "wall_s": wall,
-                "particle_steps_per_s": rate,
-                "ns_per_particle_step": 1e9 / rate,
-                "pairs_per_particle": evaluated,
-                "screened_pairs_per_particle": screened,
-                "listed_pairs_per_particle": listed,
-                "neighbor_builds": builds,
-                "neighbor_build_s": build_s,
-                "setup_s": setup_s,
-                "rss_bytes": memory.map(|m| m.0),
-                "peak_rss_bytes": memory.map(|m| m.1),
-                "phases_per_step": phases,
-            })
-        ));
+        let fields = serde_json::json!({
+            "wall_s": wall,
+            "particle_steps_per_s": rate,
+            "ns_per_particle_step": 1e9 / rate,
+            "pairs_per_particle": evaluated,
+            "screened_pairs_per_particle": screened,
+            "listed_pairs_per_particle": listed,
+            "neighbor_builds": builds,
+            "neighbor_build_s": build_s,
+            "setup_s": setup_s,
+            "rss_bytes": memory.map(|m| m.0),
+            "peak_rss_bytes": memory.map(|m| m.1),
+            "phases_per_step": phases,
+        });
+        out(with_case(name, np, threads, a.steps, fields));
     } else {
         out(format!(
             "{name:<20} N={np:>7}  threads={threads}  steps={}  wall={wall:.3} s  {rate:.3e} particle-steps/s  pairs/particle: {evaluated:.2} interacting, {screened:.2} in centre cut-off, {listed:.2} listed; {builds} rebuilds; one build {:.2} ms{}",
@@ -276,22 +270,16 @@ fn measure_paired(
     let rate = |t: f64| np as f64 * a.steps as f64 / t;
     let pct = |c: f64| format!("{:+.1} %", 100.0 * c);
     if a.json {
-        out(format!(
-            "{}",
-            serde_json::json!({
-                "name": name,
-                "particles": np,
-                "threads": threads,
-                "steps": a.steps,
-                "block": a.block,
-                "paired_set": a.paired_set,
-                "particle_steps_per_s": rate(ta),
-                "paired_particle_steps_per_s": rate(tb),
-                "cost": tb / ta - 1.0,
-                "cost_block_median": q(0.5),
-                "cost_block_quartiles": [q(0.25), q(0.75)],
-            })
-        ));
+        let fields = serde_json::json!({
+            "block": a.block,
+            "paired_set": a.paired_set,
+            "particle_steps_per_s": rate(ta),
+            "paired_particle_steps_per_s": rate(tb),
+            "cost": tb / ta - 1.0,
+            "cost_block_median": q(0.5),
+            "cost_block_quartiles": [q(0.25), q(0.75)],
+        });
+        out(with_case(name, np, threads, a.steps, fields));
     } else {
         out(format!(
             "{name:<20} N={np:>7}  threads={threads}  steps={} in blocks of {}: {:.3e} particle-steps/s, with {} {:.3e}; cost {} (block pairs: median {}, quartiles {} … {})",
@@ -307,6 +295,19 @@ fn measure_paired(
         ));
     }
     Ok(())
+}
+
+/// One JSON line of a measured case: its name, size, threads and steps, then `fields`.
+fn with_case(name: &str, np: usize, threads: usize, steps: u64, fields: serde_json::Value) -> String {
+    let mut m = serde_json::Map::new();
+    m.insert("name".into(), name.into());
+    m.insert("particles".into(), np.into());
+    m.insert("threads".into(), threads.into());
+    m.insert("steps".into(), steps.into());
+    if let serde_json::Value::Object(f) = fields {
+        m.extend(f);
+    }
+    serde_json::Value::Object(m).to_string()
 }
 
 /// Print one line of results. A reader that closed the pipe (`claymd bench --json | head -1`)
