@@ -119,13 +119,43 @@ fn draw(
             }
         }
     }
+    let lines: Vec<Vec<(f64, f64, bool)>> = runs.iter().map(|r| points(p, r)).collect();
     ch.configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        .position(legend_corner(&lines, (x0, x1), (y0, y1)))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 14))
         .draw()
         .map_err(|x| x.to_string())
+}
+
+/// The corner of the chart for the legend: the one whose corner box (40 % of the width, 30 %
+/// of the height, the log σ'_v axis taken as drawn) the runs' lines cross least, sampled at
+/// eight points per segment; ties go to upper right, upper left, lower right, lower left.
+fn legend_corner(lines: &[Vec<(f64, f64, bool)>], (x0, x1): Range, (y0, y1): Range) -> SeriesLabelPosition {
+    let (l0, l1) = (x0.log10(), x1.log10());
+    let at = |(x, y): (f64, f64)| ((x.log10() - l0) / (l1 - l0), (y - y0) / (y1 - y0));
+    let corners = [
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::UpperLeft, false, true),
+        (SeriesLabelPosition::LowerRight, true, false),
+        (SeriesLabelPosition::LowerLeft, false, false),
+    ];
+    let mut hits = [0usize; 4];
+    for line in lines {
+        let pts: Vec<(f64, f64)> = line.iter().map(|&(x, y, _)| at((x, y))).collect();
+        let segments = pts.windows(2).flat_map(|w| (0..8).map(move |k| (w[0], w[1], k as f64 / 8.0)));
+        let samples = segments.map(|((u0, v0), (u1, v1), t)| (u0 + t * (u1 - u0), v0 + t * (v1 - v0))).chain(pts.last().copied());
+        for (u, v) in samples {
+            for (c, &(_, right, upper)) in corners.iter().enumerate() {
+                let in_u = if right { u > 0.6 } else { u < 0.4 };
+                let in_v = if upper { v > 0.7 } else { v < 0.3 };
+                hits[c] += usize::from(in_u && in_v);
+            }
+        }
+    }
+    let best = (0..4).min_by_key(|&c| (hits[c], c)).unwrap_or(0);
+    corners[best].0.clone()
 }
 
 /// Write one figure of `runs` to `path` (atomically: drawn to a temporary file, then renamed).
@@ -347,6 +377,22 @@ pub fn run(args: PlotArgs) -> Result<ExitCode, claymd::Error> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_legend_goes_to_the_corner_the_lines_leave_free() {
+        use plotters::prelude::SeriesLabelPosition as P;
+        let line = |pts: &[(f64, f64)]| pts.iter().map(|&(x, y)| (x, y, true)).collect::<Vec<_>>();
+        let (xr, yr) = ((10.0, 1000.0), (0.0, 1.0));
+        // a line along the top (the frictionless K0 of the monotonic grid) leaves the bottom
+        let top = [line(&[(10.0, 0.9), (100.0, 0.95), (1000.0, 0.95)])];
+        assert!(matches!(super::legend_corner(&top, xr, yr), P::LowerRight));
+        // a line rising to the upper right and one low on the left leave the upper left
+        let rising = [line(&[(10.0, 0.5), (100.0, 0.7), (1000.0, 0.95)]), line(&[(10.0, 0.1), (30.0, 0.15)])];
+        assert!(matches!(super::legend_corner(&rising, xr, yr), P::UpperLeft));
+        // nothing in any corner: upper right, as before
+        let middle = [line(&[(30.0, 0.5), (300.0, 0.5)])];
+        assert!(matches!(super::legend_corner(&middle, xr, yr), P::UpperRight));
+    }
+
     use super::*;
 
     fn row(stage: usize, target: f64, e: f64) -> CurveRow {
