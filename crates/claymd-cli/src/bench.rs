@@ -13,7 +13,7 @@ pub struct BenchArgs {
     #[arg(long)]
     json: bool,
     /// timed steps per case (after 20 warm-up steps)
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..))]
     steps: u64,
     /// Gay-Berne lattice edges n (N = n³); 10 → 1,000 and 22 → 10,648 particles
     #[arg(long, value_delimiter = ',', default_values_t = vec![10usize, 22])]

@@ -377,23 +377,23 @@ pub fn run(args: PlotArgs) -> Result<ExitCode, claymd::Error> {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     #[test]
     fn the_legend_goes_to_the_corner_the_lines_leave_free() {
-        use plotters::prelude::SeriesLabelPosition as P;
+        use SeriesLabelPosition as P;
         let line = |pts: &[(f64, f64)]| pts.iter().map(|&(x, y)| (x, y, true)).collect::<Vec<_>>();
         let (xr, yr) = ((10.0, 1000.0), (0.0, 1.0));
         // a line along the top (the frictionless K0 of the monotonic grid) leaves the bottom
         let top = [line(&[(10.0, 0.9), (100.0, 0.95), (1000.0, 0.95)])];
-        assert!(matches!(super::legend_corner(&top, xr, yr), P::LowerRight));
+        assert!(matches!(legend_corner(&top, xr, yr), P::LowerRight));
         // a line rising to the upper right and one low on the left leave the upper left
         let rising = [line(&[(10.0, 0.5), (100.0, 0.7), (1000.0, 0.95)]), line(&[(10.0, 0.1), (30.0, 0.15)])];
-        assert!(matches!(super::legend_corner(&rising, xr, yr), P::UpperLeft));
+        assert!(matches!(legend_corner(&rising, xr, yr), P::UpperLeft));
         // nothing in any corner: upper right, as before
         let middle = [line(&[(30.0, 0.5), (300.0, 0.5)])];
-        assert!(matches!(super::legend_corner(&middle, xr, yr), P::UpperRight));
+        assert!(matches!(legend_corner(&middle, xr, yr), P::UpperRight));
     }
-
-    use super::*;
 
     fn row(stage: usize, target: f64, e: f64) -> CurveRow {
         CurveRow { stage, target, sigma_v: target, k0: 0.6, e, phi_zz: 0.3, converged: true, ..Default::default() }

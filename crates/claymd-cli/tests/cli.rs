@@ -120,6 +120,8 @@ fn default_run_is_a_compression_experiment_with_curves_figures_and_pictures() {
     let (a, b, cost) =
         (j["particle_steps_per_s"].as_f64().unwrap(), j["paired_particle_steps_per_s"].as_f64().unwrap(), j["cost"].as_f64().unwrap());
     assert!(a > 0.0 && b > 0.0 && (cost - (a / b - 1.0)).abs() < 1e-9 * (1.0 + cost.abs()), "{j}");
+    let o = claymd(&["bench", "--case", "run", "--from", "runs/default", "--steps", "0", "--paired-set", "friction.mu=0.0"], &dir);
+    assert!(!o.status.success() && stderr(&o).contains("--steps"), "{}", stderr(&o));
     let o = claymd(&["bench", "--case", "gay-berne", "--paired-set", "friction.mu=0.5"], &dir);
     assert!(!o.status.success() && stderr(&o).contains("--paired-set is for --case clay and --case run"), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
