@@ -4,7 +4,7 @@
 //! `claymd plot DIR...` overlays several runs, labelled by the parameters in which their
 //! `run.toml` files differ.
 
-use crate::plot::{init_font, PALETTE};
+use crate::plot::{init_font, segments, PALETTE};
 use claymd::analysis::curves::{self, CurveRow};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -97,7 +97,10 @@ fn draw(
     for (k, r) in runs.iter().enumerate() {
         let color = PALETTE[r.color.unwrap_or(k) % PALETTE.len()];
         let pts = points(p, r);
-        ch.draw_series(LineSeries::new(pts.iter().map(|&(x, y, _)| (x, y)), color.stroke_width(2)))
+        // segment by segment (`segments`: no miter spike where the path turns back at B); the
+        // markers cover the joints
+        let line: Vec<(f64, f64)> = pts.iter().map(|&(x, y, _)| (x, y)).collect();
+        ch.draw_series(segments(&line, color.stroke_width(2)))
             .map_err(|x| x.to_string())?
             .label(&r.label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
@@ -189,16 +192,33 @@ fn panel_chart(path: &Path, p: &Panel<'_>, groups: &[PanelGroup], rows: usize) -
     let cols = groups.len().div_ceil(rows);
     let tmp = path.with_extension("tmp.png");
     {
-        let size = (800 * cols as u32, 620 * rows as u32 + 40);
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|x| x.to_string())?;
-        let body = root.titled(p.title, ("sans-serif", 26)).map_err(|x| x.to_string())?;
-        for (area, g) in body.split_evenly((rows, cols)).iter().zip(groups) {
-            draw(area, &g.title, p, &g.runs, xr, yr)?;
-        }
+        let root = BitMapBackend::new(&tmp, panel_size(rows, cols)).into_drawing_area();
+        draw_panels(&root, p, groups, (rows, cols), xr, yr)?;
         root.present().map_err(|x| x.to_string())?;
     }
     std::fs::rename(&tmp, path).map_err(|x| x.to_string())
+}
+
+/// The pixel size of a figure of `rows` × `cols` panels.
+fn panel_size(rows: usize, cols: usize) -> (u32, u32) {
+    (800 * cols as u32, 620 * rows as u32 + 40)
+}
+
+/// Draw the panels of [`panel_chart`] into `root`.
+fn draw_panels(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    p: &Panel<'_>,
+    groups: &[PanelGroup],
+    (rows, cols): (usize, usize),
+    xr: Range,
+    yr: Range,
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|x| x.to_string())?;
+    let body = root.titled(p.title, ("sans-serif", 26)).map_err(|x| x.to_string())?;
+    for (area, g) in body.split_evenly((rows, cols)).iter().zip(groups) {
+        draw(area, &g.title, p, &g.runs, xr, yr)?;
+    }
+    Ok(())
 }
 
 /// A tick label with two significant digits (0.00003, 0.5, 20, 1000).
@@ -409,6 +429,73 @@ mod tests {
         assert_eq!(x, (10.0, 10000.0), "past it: the next decade");
         let (x, _) = ranges(p, [&run(&[0.1, 1000.0])]).unwrap();
         assert!((x.0 - 0.1).abs() < 1e-15 && x.1 == 1000.0, "{x:?}");
+    }
+
+    /// The frictionless pH 4 loop of studies/paper/loops-ph4 (1,000 platelets, seed 1): at B the
+    /// path turns back on itself (10 → 50 kPa within 0.002 in e). Drawn as one polyline of width
+    /// 2, plotters joins its segments with unlimited miters, and the miter at that near-reversal
+    /// ran as a spike across the rest of the figure. No pixel of the line's colour may lie right
+    /// of the plotting area (the panel's width less its margin, and the markers' radius).
+    #[test]
+    fn a_path_that_turns_back_draws_no_spike_beyond_its_points() {
+        init_font();
+        let p = &panels()[3];
+        let run = |label: &str, pts: &[(f64, f64)]| {
+            let targets = [10.0, 100.0, 200.0, 50.0, 10.0, 50.0, 200.0, 1000.0];
+            let rows = pts.iter().zip(targets).map(|(&(s, e), t)| CurveRow { sigma_v: s, ..row(2, t, e) }).collect();
+            RunCurve { label: label.into(), rows, color: Some(0) }
+        };
+        let groups = [
+            PanelGroup {
+                title: "mu = 0.0".into(),
+                runs: vec![run(
+                    "lattice.seed = 1",
+                    &[
+                        (10.00181370482846, 1.5401503084317114),
+                        (99.97318583089681, 1.0633932128585628),
+                        (200.04235591670033, 0.9858086599072271),
+                        (50.00909817292022, 0.9861321895114366),
+                        (10.005537481401573, 0.9878295549236447),
+                        (49.98682946585076, 0.9863132646125747),
+                        (200.04362530218987, 0.9851437619365986),
+                        (999.8150915542427, 0.9076768734223566),
+                    ],
+                )],
+            },
+            PanelGroup {
+                title: "mu = 1.0".into(),
+                runs: vec![run(
+                    "lattice.seed = 1",
+                    &[
+                        (9.995301375311586, 1.839222999645381),
+                        (99.99235684412949, 1.8385641526265664),
+                        (199.92388601867796, 1.8381523582992534),
+                        (49.999807084354444, 1.8385227662359775),
+                        (9.996045518231067, 1.8386593520337255),
+                        (49.999766034220144, 1.838498466263263),
+                        (199.896099262012, 1.8379343889415911),
+                        (999.949631974772, 1.8351911398309833),
+                    ],
+                )],
+            },
+        ];
+        let (xr, yr) = ranges(p, groups.iter().flat_map(|g| &g.runs)).unwrap();
+        let (w, h) = panel_size(1, 2);
+        let (w, h) = (w as usize, h as usize);
+        let mut buf = vec![255u8; w * h * 3];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w as u32, h as u32)).into_drawing_area();
+            draw_panels(&root, p, &groups, (1, 2), xr, yr).unwrap();
+            root.present().unwrap();
+        }
+        // the left panel's right margin: right of its plotting area (800 − 14 px) and of the
+        // markers at 1000 kPa (4 px), before the right panel begins
+        let c = PALETTE[0];
+        let stray: Vec<(usize, usize)> = (0..h)
+            .flat_map(|y| (792..800).map(move |x| (x, y)))
+            .filter(|&(x, y)| buf[3 * (y * w + x)..3 * (y * w + x) + 3] == [c.0, c.1, c.2])
+            .collect();
+        assert!(stray.is_empty(), "{} pixels of the line in the margin, e.g. {:?}", stray.len(), &stray[..stray.len().min(5)]);
     }
 
     #[test]

@@ -6,6 +6,14 @@ use std::sync::Once;
 
 static FONT: Once = Once::new();
 
+/// A line through `pts` as separate two-point segments. plotters strokes a polyline wider than
+/// one pixel with unlimited miter joins, so where a path turns back on itself (a loop's
+/// unloading to B, then reloading; a noisy series' zigzag) the join runs out as a spike across
+/// the figure; segments have no joins.
+pub fn segments(pts: &[(f64, f64)], style: ShapeStyle) -> impl Iterator<Item = PathElement<(f64, f64)>> + '_ {
+    pts.windows(2).map(move |w| PathElement::new(vec![w[0], w[1]], style))
+}
+
 /// Register the embedded font as "sans-serif" (once).
 pub fn init_font() {
     FONT.call_once(|| {
@@ -108,7 +116,7 @@ where
                 .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
         } else {
             chart
-                .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                .draw_series(segments(&pts, color.stroke_width(2)))
                 .map_err(e)?
                 .label(&s.label)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
