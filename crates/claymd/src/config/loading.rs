@@ -143,6 +143,12 @@ pub enum OnTension {
     FireBox,
     /// go on with strain increments at a fixed box
     Increment,
+    /// go on with strain increments at a fixed box, bracketing the target: an increment
+    /// after which the stress has crossed the target is followed by half of it back, and
+    /// no increment is longer than the one before it, so that the box closes in on the
+    /// target between a network in tension and one pressed into its cores instead of
+    /// jumping between the two (docs/model.md#quasi-static-loading)
+    Bracket,
 }
 
 /// What a target does when it spends its step budget without meeting its criteria.

@@ -595,7 +595,8 @@ fn fire_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: FireIt
             ControlMode::Isotropic => ((l.x * l.y * l.z).ln() / 3.0, DVec3::ONE),
             _ => (l.z.ln(), DVec3::Z),
         };
-        let eps = st.quasi_static.next_increment(x, means.stress, tg.target, tg.strain_increment);
+        let bracket = tg.on_tension == OnTension::Bracket;
+        let eps = st.quasi_static.next_increment(x, means.stress, tg.target, tg.strain_increment, bracket);
         sim.strain_box(eps * axes)?;
     }
     Ok(st.budget(tg, means))

@@ -283,8 +283,18 @@ impl QuasiStatic {
     /// stiffness k = −Δ ln σ / Δx of the last two relaxed states (or the previous target's),
     /// ε = (ln σ − ln σ_t)/k, limited to ±`max`; without a usable stiffness (no contacts, σ ≤ 0,
     /// the first increment) a full step `max` towards the target.
-    pub fn next_increment(&mut self, x: f64, sigma: f64, target: f64, max: f64) -> f64 {
-        if let Some((x0, s0)) = self.last {
+    ///
+    /// With `bracket` (`on_tension = "bracket"`), once there is a last state (x₀, σ₀): if the
+    /// target lies between σ₀ and σ, the step is half the last one back, ε = (x₀ − x)/2;
+    /// otherwise the step above, limited to the last one's length |x − x₀|. Each crossing
+    /// halves the step, and between crossings the box walks towards the target at the last
+    /// step's length, so the target stays bracketed within two steps: where the stress jumps
+    /// across the target within one increment (a cohesive network in tension on one side, its
+    /// cores pressed on the other, the secant on ln σ not defined across σ = 0), the box
+    /// closes in on the crossing instead of jumping between the two sides.
+    pub fn next_increment(&mut self, x: f64, sigma: f64, target: f64, max: f64, bracket: bool) -> f64 {
+        let previous = self.last;
+        if let Some((x0, s0)) = previous {
             if sigma > 0.0 && s0 > 0.0 && x != x0 {
                 let k = -(sigma.ln() - s0.ln()) / (x - x0);
                 if k.is_finite() && k > 0.0 {
@@ -295,9 +305,20 @@ impl QuasiStatic {
         self.last = Some((x, sigma));
         self.increments += 1;
         let towards = if sigma < target { -max } else { max };
-        match self.stiffness {
+        let step = match self.stiffness {
             Some(k) if sigma > 0.0 => ((sigma.ln() - target.ln()) / k).clamp(-max, max),
             _ => towards,
+        };
+        match previous {
+            Some((x0, s0)) if bracket && (x - x0).abs() > 0.0 && (x - x0).is_finite() => {
+                if (sigma < target) != (s0 < target) {
+                    (x0 - x) / 2.0
+                } else {
+                    let h = (x - x0).abs().min(max);
+                    step.clamp(-h, h)
+                }
+            }
+            _ => step,
         }
     }
 }
@@ -435,21 +456,90 @@ mod tests {
     fn increments_step_fully_without_stiffness_then_follow_the_log_secant() {
         let mut q = QuasiStatic::default();
         // no contacts yet: a full step in compression
-        assert_eq!(q.next_increment(0.0, 0.0, 1.0, 0.01), -0.01);
+        assert_eq!(q.next_increment(0.0, 0.0, 1.0, 0.01, false), -0.01);
         // σ = 0.5 at x = −0.01: still no secant (σ was 0), full step
-        assert_eq!(q.next_increment(-0.01, 0.5, 1.0, 0.01), -0.01);
+        assert_eq!(q.next_increment(-0.01, 0.5, 1.0, 0.01, false), -0.01);
         // σ = 0.8 at x = −0.02: k = ln(1.6)/0.01 = 47; ε = ln(0.8)/k = −0.00475
-        let e = q.next_increment(-0.02, 0.8, 1.0, 0.01);
+        let e = q.next_increment(-0.02, 0.8, 1.0, 0.01, false);
         let k = (1.6f64).ln() / 0.01;
         assert!((e - 0.8f64.ln() / k).abs() < 1e-12 && e < 0.0 && e > -0.01, "{e}");
         // overshot to σ = 100: the secant of the last two states, an extension
-        let e = q.next_increment(-0.025, 100.0, 1.0, 0.01);
+        let e = q.next_increment(-0.025, 100.0, 1.0, 0.01, false);
         let k2 = (100.0f64 / 0.8).ln() / 0.005;
         assert!((e - 100.0f64.ln() / k2).abs() < 1e-12 && e > 0.0, "{e}");
         assert_eq!(q.increments, 4);
         // a soft sample far from its target: limited to the maximum
         let mut soft = QuasiStatic { stiffness: Some(1.0), ..QuasiStatic::default() };
-        assert_eq!(soft.next_increment(0.0, 100.0, 1.0, 0.01), 0.01, "clamped");
+        assert_eq!(soft.next_increment(0.0, 100.0, 1.0, 0.01, false), 0.01, "clamped");
+    }
+
+    /// The stress of a cohesive network against the box's log strain x: in tension (−0.5) above
+    /// the strain `r` where its cores touch, steeply compressed below it (as the pH 4 flocs'
+    /// compaction, where one increment of 1 % went from −0.5 kPa to 6.5 MPa).
+    fn cohesive(x: f64, r: f64) -> f64 {
+        if x > r {
+            -0.5
+        } else {
+            0.1 * ((r - x) * 2.0e4).exp()
+        }
+    }
+
+    #[test]
+    fn plain_increments_jump_across_a_cohesive_threshold_for_ever() {
+        let (r, target, max) = (-0.0537, 0.1, 0.01);
+        let mut q = QuasiStatic::default();
+        let mut x = 0.0;
+        let mut xs = Vec::new();
+        for _ in 0..200 {
+            x += q.next_increment(x, cohesive(x, r), target, max, false);
+            xs.push(x);
+        }
+        // a two-state cycle, a full increment apart, never nearer the threshold
+        let tail = &xs[150..];
+        assert!(tail.iter().all(|&x| (x - r).abs() > 1e-3), "{tail:?}");
+        assert!(tail.windows(2).all(|w| ((w[1] - w[0]).abs() - max).abs() < 1e-12), "{tail:?}");
+    }
+
+    #[test]
+    fn bracketed_increments_close_in_on_a_cohesive_threshold() {
+        let (r, target, max) = (-0.0537, 0.1, 0.01);
+        let mut q = QuasiStatic::default();
+        let mut x = 0.0;
+        let mut n = 0;
+        // met where the stress is within 1 % of the target
+        while (cohesive(x, r) - target).abs() > 0.01 * target {
+            let eps = q.next_increment(x, cohesive(x, r), target, max, true);
+            assert!(eps.abs() <= max && eps != 0.0, "{eps}");
+            x += eps;
+            n += 1;
+            assert!(n < 200, "not bracketed after {n} increments: x = {x}");
+        }
+        // within 1 % of the target is a band 5e-7 wide just below r: found by halving 0.01
+        assert!((x - r).abs() < 1e-3 && cohesive(x, r) > 0.0, "x = {x}");
+        assert!(n < 80, "{n} increments");
+    }
+
+    #[test]
+    fn bracketed_increments_keep_the_secant_on_a_smooth_sample() {
+        // σ = σ₀ exp(−k x), k = 30: the secant reaches the target in a few increments
+        // either way, and bracketing never makes the step longer than the last
+        let law = |x: f64| 0.02 * (-30.0 * x).exp();
+        for bracket in [false, true] {
+            let mut q = QuasiStatic::default();
+            let mut x = 0.0;
+            let mut last = f64::INFINITY;
+            let mut n = 0;
+            while (law(x) - 1.0).abs() > 0.01 {
+                let eps = q.next_increment(x, law(x), 1.0, 0.05, bracket);
+                if bracket {
+                    assert!(eps.abs() <= last + 1e-15, "{eps} after {last}");
+                }
+                last = eps.abs();
+                x += eps;
+                n += 1;
+                assert!(n < 20, "bracket {bracket}: {n} increments, σ = {}", law(x));
+            }
+        }
     }
 
     #[test]
