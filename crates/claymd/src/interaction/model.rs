@@ -54,6 +54,15 @@ impl Model {
         }
     }
 
+    /// True when the pairs interact by their Berne–Pechukas gap (the clay potential's default
+    /// gap model), so that the gap-aware list may bound that gap.
+    pub fn gap_is_berne_pechukas(&self) -> bool {
+        match self {
+            Model::GayBerne { .. } => false,
+            Model::Clay { pot, .. } => pot.params().gap == super::clay::GapModel::BernePechukas,
+        }
+    }
+
     /// Gap up to which a pair counts as associated (µm): the clay potential's `h_assoc`, 20 nm
     /// for Gay-Berne (which has no such parameter).
     pub fn h_assoc(&self) -> f64 {

@@ -5,7 +5,8 @@
 //! With a gap filter (the clay potential, whose pairs interact only while their surface gap is
 //! below a gap cut-off h_c), the list keeps only the pairs within r_c + skin whose gap **can**
 //! come below h_c before the next rebuild, from a bound that holds for the Berne–Pechukas and
-//! the exact gap alike ([`GapFilter`]); the rebuild rule then watches rotations too.
+//! the exact gap alike, and with the Berne–Pechukas gap also from a bound of its own
+//! ([`GapFilter`]); the rebuild rule then watches rotations too.
 //!
 //! The half list holds, for each particle i, its partners j > i in ascending order, and a
 //! transposed index lists for each j the pairs where it is the second member (also ascending
@@ -61,10 +62,76 @@ pub struct NeighborList {
 /// then S_k(r) ≤ S_k(r₀) + a_k δ + w (r₀ + δ), and f is increasing beyond h_c/2, so a pair is
 /// left out when r₀ − δ ≥ h_c/2 and f(r₀ − δ) > √(2(U_i² + U_j²)) with U_k that bound. No pair
 /// that can interact before the next rebuild is left out.
+///
+/// **With the Berne–Pechukas gap** (`berne_pechukas`, the clay potential's default gap model)
+/// and oblate bodies of revolution (semi-axes a_k = b_k ≥ c_k, normals n_k), a pair is also
+/// left out when its Berne–Pechukas gap h = r − σ₁₂ cannot come within h_c
+/// (docs/model.md#neighbour-list). With G = G_i + G_j = αI + δ_i n_in_iᵀ + δ_j n_jn_jᵀ
+/// (α = a_i² + a_j², δ_k = c_k² − a_k² ≤ 0), p = n_i·r̂, q = n_j·r̂, c = n_i·n_j,
+///
+///   r̂ᵀG⁻¹r̂ = 1/α + (A p² + B q² + 2C c p q) / (α E),
+///
+/// A = −δ_i(α + δ_j), B = −δ_j(α + δ_i), C = δ_iδ_j, E = (α + δ_i)(α + δ_j) − C c² > 0, and
+/// σ₁₂² = 2 / r̂ᵀG⁻¹r̂. Until the next rebuild the angle between n_i and r̂ changes by at most
+/// θ_i + β (θ_k = 2 asin(w / 2a_max,k) the rotation rule's largest turn, β = asin(δ/r₀) the
+/// largest turn of r̂), that between n_j and r̂ by θ_j + β, that between the normals by
+/// θ_i + θ_j; over those ranges of p, q, c the numerator is bounded below (the cross term by
+/// its sign where the ranges fix it; the whole by 0, since A B ≥ C²c²) and E above, which
+/// bounds σ₁₂ above by σ_max; the pair is left out when r₀ − δ − σ_max > h_c. Facing platelets
+/// of a stack 0.75 µm apart and side-by-side ones offset by more than about a thickness are
+/// left out this way, which the support bound above cannot do.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GapFilter {
     /// the largest gap cut-off h_c of the potential (µm)
     pub h_c: f64,
+    /// the potential's gap is the Berne–Pechukas gap (so its bound may be used too)
+    pub berne_pechukas: bool,
+}
+
+/// One body as the gap filter sees it at a build.
+#[derive(Clone, Copy, Debug)]
+struct FilterBody {
+    /// D_k R_kᵀ (the support bound)
+    m: DMat3,
+    /// largest semi-axis a_max,k
+    a_max: f64,
+    /// oblate body of revolution: normal n_k, a_k², δ_k = c_k² − a_k² and the largest turn θ_k
+    axial: Option<(DVec3, f64, f64, f64)>,
+}
+
+/// The range of |cos| over angles within `dt` of acos(x) (clamped to [0, π]): (least, largest,
+/// the sign of cos over the whole range, 0 where the range crosses π/2).
+fn cos_range(x: f64, dt: f64) -> (f64, f64, f64) {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let g = x.clamp(-1.0, 1.0).acos();
+    let (lo, hi) = ((g - dt).max(0.0), (g + dt).min(PI));
+    let (clo, chi) = (lo.cos().abs(), hi.cos().abs());
+    let largest = if lo <= 0.0 || hi >= PI { 1.0 } else { clo.max(chi) };
+    if lo <= FRAC_PI_2 && hi >= FRAC_PI_2 {
+        (0.0, largest, 0.0)
+    } else {
+        (clo.min(chi), largest, x.signum())
+    }
+}
+
+/// Upper bound of the Berne–Pechukas contact distance σ₁₂ of two oblate bodies of revolution
+/// ([`GapFilter`]) over every state the rebuild rule allows: the pair vector `d` (length `r0`)
+/// moved by at most `delta` (< r0), body k turned by at most θ_k.
+fn sigma_bound(d: DVec3, r0: f64, delta: f64, (ni, ai2, di, ti): (DVec3, f64, f64, f64), (nj, aj2, dj, tj): (DVec3, f64, f64, f64)) -> f64 {
+    // a little slack against round-off in the angles
+    const EPS: f64 = 1e-9;
+    let beta = (delta / r0).asin();
+    let u = d / r0;
+    let (plo, phi, ps) = cos_range(ni.dot(u), ti + beta + EPS);
+    let (qlo, qhi, qs) = cos_range(nj.dot(u), tj + beta + EPS);
+    let (clo, chi, cs) = cos_range(ni.dot(nj), ti + tj + EPS);
+    let alpha = ai2 + aj2;
+    let (a, b, c) = (-di * (alpha + dj), -dj * (alpha + di), di * dj);
+    let cross = if ps * qs * cs > 0.0 { 2.0 * c * clo * plo * qlo } else { -2.0 * c * chi * phi * qhi };
+    let numerator = (a * plo * plo + b * qlo * qlo + cross).max(0.0);
+    let e_max = (alpha + di) * (alpha + dj) - c * clo * clo;
+    let inv_lo = (1.0 + numerator / e_max) / alpha;
+    (2.0 / inv_lo).sqrt() * (1.0 + EPS)
 }
 
 /// Positions and box at the last build (part of the checkpoint, so that a resumed run makes
@@ -95,7 +162,16 @@ impl NeighborList {
 
     /// The same list, keeping only the pairs whose gap can come within `h_c` ([`GapFilter`]).
     pub fn with_gap_filter(mut self, h_c: Option<f64>) -> Self {
-        self.gap_filter = h_c.map(|h_c| GapFilter { h_c });
+        self.gap_filter = h_c.map(|h_c| GapFilter { h_c, berne_pechukas: false });
+        self
+    }
+
+    /// With a gap filter: whether the potential's gap is the Berne–Pechukas gap, so that the
+    /// filter may also use its bound ([`GapFilter`]).
+    pub fn with_berne_pechukas_gap(mut self, on: bool) -> Self {
+        if let Some(f) = &mut self.gap_filter {
+            f.berne_pechukas = on;
+        }
         self
     }
 
@@ -195,28 +271,41 @@ impl NeighborList {
         let rl2 = self.r_list * self.r_list;
         // with a gap filter: D_k R_kᵀ and the largest radius of each body
         let filter = self.gap_filter.filter(|_| q.len() == n);
-        let shapes: Vec<(DMat3, f64)> = match filter {
-            Some(_) => (0..n)
+        let (delta, w) = (self.skin, 0.5 * self.skin);
+        let shapes: Vec<FilterBody> = match filter {
+            Some(GapFilter { berne_pechukas, .. }) => (0..n)
                 .into_par_iter()
                 .map(|k| {
                     let radii = sys.species[sys.particles.kind[k] as usize].radii;
-                    (DMat3::from_diagonal(radii) * q[k].to_mat().transpose(), radii.max_element())
+                    let rot = q[k].to_mat();
+                    let a_max = radii.max_element();
+                    let axial = (berne_pechukas && radii.x == radii.y && radii.z <= radii.x).then(|| {
+                        let theta = 2.0 * (w / (2.0 * a_max)).min(1.0).asin();
+                        (rot * DVec3::Z, radii.x * radii.x, radii.z * radii.z - radii.x * radii.x, theta)
+                    });
+                    FilterBody { m: DMat3::from_diagonal(radii) * rot.transpose(), a_max, axial }
                 })
                 .collect(),
             None => Vec::new(),
         };
-        let (delta, w) = (self.skin, 0.5 * self.skin);
         let keep = |i: usize, j: usize, d: DVec3| -> bool {
-            let Some(GapFilter { h_c }) = filter else { return true };
+            let Some(GapFilter { h_c, .. }) = filter else { return true };
             let r0 = d.length();
             let rho = r0 - delta;
             if rho < 0.5 * h_c {
                 return true;
             }
             let f = rho * rho - h_c * rho;
-            let u = |(m, a): (DMat3, f64)| (m * d).length() + a * delta + w * (r0 + delta);
-            let (ui, uj) = (u(shapes[i]), u(shapes[j]));
-            f <= 0.0 || f * f <= 2.0 * (ui * ui + uj * uj)
+            let u = |b: &FilterBody| (b.m * d).length() + b.a_max * delta + w * (r0 + delta);
+            let (bi, bj) = (&shapes[i], &shapes[j]);
+            let (ui, uj) = (u(bi), u(bj));
+            if f > 0.0 && f * f > 2.0 * (ui * ui + uj * uj) {
+                return false;
+            }
+            match (bi.axial, bj.axial) {
+                (Some(ai), Some(aj)) => rho - sigma_bound(d, r0, delta, ai, aj) <= h_c,
+                _ => true,
+            }
         };
         const BLOCK: usize = 256;
         let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BLOCK))

@@ -121,8 +121,9 @@ fn random_platelets(n: usize, len: DVec3, seed: u64) -> System {
     sys
 }
 
-/// Pairs whose Berne–Pechukas or exact gap is ≤ h_c and whose centre distance is < r_c.
-fn interacting(sys: &System, r_c: f64, h_c: f64) -> Vec<(u32, u32)> {
+/// Pairs whose Berne–Pechukas or (with `exact`) exact gap is ≤ h_c and whose centre distance
+/// is < r_c.
+fn interacting(sys: &System, r_c: f64, h_c: f64, exact: bool) -> Vec<(u32, u32)> {
     use crate::interaction::geometry::{exact_gap, BpGeometry};
     use crate::math::Sym3;
     let p = &sys.particles;
@@ -136,8 +137,7 @@ fn interacting(sys: &System, r_c: f64, h_c: f64) -> Vec<(u32, u32)> {
             }
             let (gi, gj) = (g(i), g(j));
             let bp = BpGeometry::new(&gi, &gj, r).gap();
-            let exact = exact_gap(&gi, &gj, r, r.normalize()).d;
-            if bp <= h_c || exact <= h_c {
+            if bp <= h_c || (exact && exact_gap(&gi, &gj, r, r.normalize()).d <= h_c) {
                 out.push((i as u32, j as u32));
             }
         }
@@ -156,11 +156,13 @@ proptest! {
         seed in any::<u64>(),
         move_frac in 0.5f64..1.0,
         turn_frac in 0.5f64..1.0,
+        berne_pechukas in any::<bool>(),
     ) {
         use rand::{Rng, SeedableRng};
         let (r_c, skin, h_c) = (2.25, 0.1, 0.25);
         let mut sys = random_platelets(n, DVec3::splat(l), seed);
-        let mut nl = NeighborList::new(r_c, skin).with_gap_filter(Some(h_c));
+        // with the Berne–Pechukas bound the list answers for that gap only
+        let mut nl = NeighborList::new(r_c, skin).with_gap_filter(Some(h_c)).with_berne_pechukas_gap(berne_pechukas);
         nl.build(&mut sys).unwrap();
         let kept = listed(&nl);
         check_transpose(&nl, n);
@@ -179,7 +181,7 @@ proptest! {
             sys.particles.q[k] = (Quat::from_axis_angle(unit(&mut rng), theta) * sys.particles.q[k]).normalize();
         }
         prop_assert!(!nl.needs_rebuild(&sys));
-        for pair in interacting(&sys, r_c, h_c) {
+        for pair in interacting(&sys, r_c, h_c, !berne_pechukas) {
             prop_assert!(kept.binary_search(&pair).is_ok(), "pair {:?} can interact but is not listed", pair);
         }
     }
@@ -216,4 +218,111 @@ fn gap_aware_list_leaves_out_far_pairs_of_a_stack_and_rebuilds_on_rotation() {
     sys.particles.q[3] = turn(1.001);
     assert!(gap.needs_rebuild(&sys), "rotation counts for the gap-aware list");
     assert!(!plain.needs_rebuild(&sys), "the plain list does not watch rotations");
+}
+
+/// The Berne–Pechukas bound of the gap filter: over random pairs of oblate platelets (two
+/// sizes) and every kind of allowed motion (translations of the pair vector up to the skin,
+/// most of them across it, which turns r̂ most; turns of each body up to the rotation rule's
+/// limit, most of them tilting its normal), σ₁₂ never exceeds the bound.
+#[test]
+fn berne_pechukas_bound_holds_over_every_allowed_motion() {
+    use crate::interaction::geometry::BpGeometry;
+    use crate::math::Sym3;
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+    let unit = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus| loop {
+        let v = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5);
+        if v.length() > 0.05 && v.length() < 0.5 {
+            return v.normalize();
+        }
+    };
+    let (delta, w) = (0.1, 0.05);
+    let shapes = [DVec3::new(1.0, 1.0, 0.1), DVec3::new(0.6, 0.6, 0.15)];
+    let (mut tight, mut samples) = (0.0f64, 0u32);
+    for case in 0..3000 {
+        let (ri, rj) = (shapes[0], shapes[case % 2]);
+        let (qi, qj) =
+            (Quat::from_axis_angle(unit(&mut rng), rng.gen::<f64>() * 3.2), Quat::from_axis_angle(unit(&mut rng), rng.gen::<f64>() * 3.2));
+        // near-parallel pairs half of the time (stacks), with small tilts
+        let qj = if case % 4 < 2 { (Quat::from_axis_angle(unit(&mut rng), 0.1 * rng.gen::<f64>()) * qi).normalize() } else { qj };
+        let r0 = 0.15 + 2.3 * rng.gen::<f64>();
+        let d = r0 * unit(&mut rng);
+        let body = |r: DVec3, q: Quat| {
+            let theta = 2.0 * (w / (2.0 * r.max_element())).asin();
+            (q.to_mat() * DVec3::Z, r.x * r.x, r.z * r.z - r.x * r.x, theta)
+        };
+        let (bi, bj) = (body(ri, qi), body(rj, qj));
+        if delta >= r0 {
+            continue;
+        }
+        let bound = sigma_bound(d, r0, delta, bi, bj);
+        for m in 0..40 {
+            // the pair vector moved by up to delta (across r̂ for most samples)
+            let dir = unit(&mut rng);
+            let across = (dir - dir.dot(d) / (r0 * r0) * d).normalize_or_zero();
+            let step = if m % 4 == 0 { dir * delta * rng.gen::<f64>() } else { across * delta };
+            let turn = |q: Quat, n: DVec3, theta: f64, rng: &mut rand_xoshiro::Xoshiro256PlusPlus| {
+                // about an axis across the normal (tilts it by θ) or any axis
+                let a = unit(rng);
+                let axis = if m % 3 == 0 { a } else { (a - a.dot(n) * n).normalize_or_zero() };
+                let axis = if axis == DVec3::ZERO { a } else { axis };
+                let t = if m % 5 == 0 { theta * rng.gen::<f64>() } else { theta * 0.999_999 };
+                (Quat::from_axis_angle(axis, t) * q).normalize()
+            };
+            let (qi2, qj2) = (turn(qi, bi.0, bi.3, &mut rng), turn(qj, bj.0, bj.3, &mut rng));
+            let r = d + step;
+            let (gi, gj) = (Sym3::rotate_diag(&qi2.to_mat(), ri * ri), Sym3::rotate_diag(&qj2.to_mat(), rj * rj));
+            let g = BpGeometry::new(&gi, &gj, r);
+            let sigma = g.r - g.gap();
+            assert!(sigma <= bound, "case {case}, motion {m}: σ = {sigma} above the bound {bound}");
+            tight = tight.max(sigma / bound);
+            samples += 1;
+        }
+    }
+    assert!(samples > 100_000);
+    // the bound is not vacuous: some motions come within 2 % of it
+    assert!(tight > 0.98, "largest σ / bound {tight}");
+}
+
+#[test]
+fn berne_pechukas_bound_leaves_out_the_far_pairs_of_stacks_and_of_side_by_side_platelets() {
+    // a column of 12 parallel platelets 0.25 µm apart beside a second column 2.05 µm away,
+    // shifted by half a spacing (the benchmark's columns)
+    let mut p = Particles::default();
+    for k in 0..12 {
+        p.push(k + 1, 0, DVec3::new(5.0, 5.0, 1.0 + 0.25 * k as f64), Quat::IDENTITY);
+        p.push(k + 13, 0, DVec3::new(7.05, 5.0, 1.125 + 0.25 * k as f64), Quat::IDENTITY);
+    }
+    let mut sys = System {
+        particles: p,
+        species: vec![Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)],
+        domain: Domain::new(DVec3::ZERO, DVec3::splat(10.0)),
+        step: 0,
+        time: 0.0,
+    };
+    let mut support = NeighborList::new(2.25, 0.1).with_gap_filter(Some(0.25));
+    support.build(&mut sys).unwrap();
+    let mut bp = NeighborList::new(2.25, 0.1).with_gap_filter(Some(0.25)).with_berne_pechukas_gap(true);
+    bp.build(&mut sys).unwrap();
+    let x = &sys.particles.x;
+    let seps = |nl: &NeighborList| -> Vec<(f64, f64)> {
+        listed(nl)
+            .iter()
+            .map(|&(i, j)| {
+                let d = x[j as usize] - x[i as usize];
+                ((d.x * d.x + d.y * d.y).sqrt(), d.z.abs())
+            })
+            .collect()
+    };
+    let near = |v: f64, t: f64| (v - t).abs() < 1e-9;
+    // in a column: 0.25 and 0.5 µm kept, 0.75 µm left out (the support bound keeps it)
+    let (s_bp, s_support) = (seps(&bp), seps(&support));
+    assert!(s_support.iter().any(|&(l, z)| near(l, 0.0) && near(z, 0.75)));
+    assert!(s_bp.iter().any(|&(l, z)| near(l, 0.0) && near(z, 0.5)));
+    assert!(!s_bp.iter().any(|&(l, z)| near(l, 0.0) && z > 0.5 + 1e-9), "{s_bp:?}");
+    // side by side: offsets 0.125 µm kept, 0.375 µm and beyond left out
+    assert!(s_bp.iter().any(|&(l, z)| near(l, 2.05) && near(z, 0.125)));
+    assert!(!s_bp.iter().any(|&(l, z)| near(l, 2.05) && z > 0.125 + 1e-9), "{s_bp:?}");
+    assert!(s_support.iter().any(|&(l, z)| near(l, 2.05) && near(z, 0.375)));
+    assert!(bp.pairs() < support.pairs() / 2, "{} of {}", bp.pairs(), support.pairs());
 }

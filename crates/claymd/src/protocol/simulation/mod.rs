@@ -147,7 +147,9 @@ impl Simulation {
         Simulation {
             system,
             model: plan.model.clone(),
-            nl: NeighborList::new(plan.model.cutoff(), plan.skin).with_gap_filter(plan.model.gap_cutoff().filter(|_| plan.gap_aware)),
+            nl: NeighborList::new(plan.model.cutoff(), plan.skin)
+                .with_gap_filter(plan.model.gap_cutoff().filter(|_| plan.gap_aware))
+                .with_berne_pechukas_gap(plan.model.gap_is_berne_pechukas()),
             dt: plan.dt,
             rotation: plan.rotation,
             thermostat: plan.thermostat.clone(),
