@@ -95,37 +95,65 @@ struct FilterBody {
     m: DMat3,
     /// largest semi-axis a_max,k
     a_max: f64,
-    /// oblate body of revolution: normal n_k, a_k², δ_k = c_k² − a_k² and the largest turn θ_k
-    axial: Option<(DVec3, f64, f64, f64)>,
+    /// oblate body of revolution: its normal, a_k², δ_k = c_k² − a_k² and the largest turn θ_k
+    axial: Option<Axial>,
 }
 
-/// The range of |cos| over angles within `dt` of acos(x) (clamped to [0, π]): (least, largest,
-/// the sign of cos over the whole range, 0 where the range crosses π/2).
-fn cos_range(x: f64, dt: f64) -> (f64, f64, f64) {
-    use std::f64::consts::{FRAC_PI_2, PI};
-    let g = x.clamp(-1.0, 1.0).acos();
-    let (lo, hi) = ((g - dt).max(0.0), (g + dt).min(PI));
-    let (clo, chi) = (lo.cos().abs(), hi.cos().abs());
-    let largest = if lo <= 0.0 || hi >= PI { 1.0 } else { clo.max(chi) };
-    if lo <= FRAC_PI_2 && hi >= FRAC_PI_2 {
+/// An oblate body of revolution as the Berne–Pechukas bound sees it.
+#[derive(Clone, Copy, Debug)]
+struct Axial {
+    /// normal n_k at the build
+    n: DVec3,
+    /// a_k²
+    a2: f64,
+    /// δ_k = c_k² − a_k² (≤ 0)
+    d: f64,
+    /// cos θ_k, sin θ_k of the rotation rule's largest turn
+    turn: (f64, f64),
+}
+
+/// cos and sin of the sum of two angles given by theirs.
+fn add_angles((ca, sa): (f64, f64), (cb, sb): (f64, f64)) -> (f64, f64) {
+    (ca * cb - sa * sb, sa * cb + ca * sb)
+}
+
+/// The range of |cos| over the angles within Δ of γ = acos(x) (clamped to [0, π]), Δ given by
+/// (cos Δ, sin Δ) with 0 ≤ Δ < π/2: (least, largest, the sign of cos over the whole range, 0
+/// where the range reaches π/2). No trigonometric call: cos(γ ∓ Δ) = x cos Δ ± sin γ sin Δ.
+fn cos_range(x: f64, (cd, sd): (f64, f64)) -> (f64, f64, f64) {
+    let x = x.clamp(-1.0, 1.0);
+    let sx = (1.0 - x * x).max(0.0).sqrt();
+    // γ − Δ ≤ 0 ⟺ x ≥ cos Δ; γ + Δ ≥ π ⟺ x ≤ −cos Δ
+    let at_lo = if x >= cd { 1.0 } else { x * cd + sx * sd };
+    let at_hi = if x <= -cd { -1.0 } else { x * cd - sx * sd };
+    let largest = at_lo.abs().max(at_hi.abs());
+    // the range reaches π/2 ⟺ |γ − π/2| ≤ Δ ⟺ |x| ≤ sin Δ
+    if x.abs() <= sd {
         (0.0, largest, 0.0)
     } else {
-        (clo.min(chi), largest, x.signum())
+        (at_lo.abs().min(at_hi.abs()), largest, x.signum())
     }
 }
 
 /// Upper bound of the Berne–Pechukas contact distance σ₁₂ of two oblate bodies of revolution
 /// ([`GapFilter`]) over every state the rebuild rule allows: the pair vector `d` (length `r0`)
 /// moved by at most `delta` (< r0), body k turned by at most θ_k.
-fn sigma_bound(d: DVec3, r0: f64, delta: f64, (ni, ai2, di, ti): (DVec3, f64, f64, f64), (nj, aj2, dj, tj): (DVec3, f64, f64, f64)) -> f64 {
-    // a little slack against round-off in the angles
+fn sigma_bound(d: DVec3, r0: f64, delta: f64, bi: &Axial, bj: &Axial) -> f64 {
+    // a little slack against round-off
     const EPS: f64 = 1e-9;
-    let beta = (delta / r0).asin();
+    let alpha = bi.a2 + bj.a2;
+    let sb = delta / r0;
+    let beta = ((1.0 - sb * sb).max(0.0).sqrt(), sb);
+    let (dp, dq, dc) = (add_angles(bi.turn, beta), add_angles(bj.turn, beta), add_angles(bi.turn, bj.turn));
+    if dp.0 <= 0.0 || dq.0 <= 0.0 || dc.0 <= 0.0 {
+        // turns of π/2 or more: any direction, the largest σ₁₂ = √(2α)
+        return (2.0 * alpha).sqrt() * (1.0 + EPS);
+    }
     let u = d / r0;
-    let (plo, phi, ps) = cos_range(ni.dot(u), ti + beta + EPS);
-    let (qlo, qhi, qs) = cos_range(nj.dot(u), tj + beta + EPS);
-    let (clo, chi, cs) = cos_range(ni.dot(nj), ti + tj + EPS);
-    let alpha = ai2 + aj2;
+    let (plo, phi, ps) = cos_range(bi.n.dot(u), dp);
+    let (qlo, qhi, qs) = cos_range(bj.n.dot(u), dq);
+    let (clo, chi, cs) = cos_range(bi.n.dot(bj.n), dc);
+    let (di, dj) = (bi.d, bj.d);
     let (a, b, c) = (-di * (alpha + dj), -dj * (alpha + di), di * dj);
     let cross = if ps * qs * cs > 0.0 { 2.0 * c * clo * plo * qlo } else { -2.0 * c * chi * phi * qhi };
     let numerator = (a * plo * plo + b * qlo * qlo + cross).max(0.0);
@@ -280,8 +308,10 @@ impl NeighborList {
                     let rot = q[k].to_mat();
                     let a_max = radii.max_element();
                     let axial = (berne_pechukas && radii.x == radii.y && radii.z <= radii.x).then(|| {
-                        let theta = 2.0 * (w / (2.0 * a_max)).min(1.0).asin();
-                        (rot * DVec3::Z, radii.x * radii.x, radii.z * radii.z - radii.x * radii.x, theta)
+                        // θ = 2 asin(s), s = w / 2a_max: cos θ = 1 − 2s², sin θ = 2s√(1 − s²)
+                        let s = (w / (2.0 * a_max)).min(1.0);
+                        let turn = (1.0 - 2.0 * s * s, 2.0 * s * (1.0 - s * s).sqrt());
+                        Axial { n: rot * DVec3::Z, a2: radii.x * radii.x, d: radii.z * radii.z - radii.x * radii.x, turn }
                     });
                     FilterBody { m: DMat3::from_diagonal(radii) * rot.transpose(), a_max, axial }
                 })
@@ -302,7 +332,7 @@ impl NeighborList {
             if f > 0.0 && f * f > 2.0 * (ui * ui + uj * uj) {
                 return false;
             }
-            match (bi.axial, bj.axial) {
+            match (&bi.axial, &bj.axial) {
                 (Some(ai), Some(aj)) => rho - sigma_bound(d, r0, delta, ai, aj) <= h_c,
                 _ => true,
             }

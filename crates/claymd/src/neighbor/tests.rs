@@ -247,15 +247,16 @@ fn berne_pechukas_bound_holds_over_every_allowed_motion() {
         let qj = if case % 4 < 2 { (Quat::from_axis_angle(unit(&mut rng), 0.1 * rng.gen::<f64>()) * qi).normalize() } else { qj };
         let r0 = 0.15 + 2.3 * rng.gen::<f64>();
         let d = r0 * unit(&mut rng);
+        // the largest turn θ of each body, from the rotation rule 2 a sin(θ/2) = w
         let body = |r: DVec3, q: Quat| {
             let theta = 2.0 * (w / (2.0 * r.max_element())).asin();
-            (q.to_mat() * DVec3::Z, r.x * r.x, r.z * r.z - r.x * r.x, theta)
+            (Axial { n: q.to_mat() * DVec3::Z, a2: r.x * r.x, d: r.z * r.z - r.x * r.x, turn: (theta.cos(), theta.sin()) }, theta)
         };
-        let (bi, bj) = (body(ri, qi), body(rj, qj));
+        let ((bi, ti), (bj, tj)) = (body(ri, qi), body(rj, qj));
         if delta >= r0 {
             continue;
         }
-        let bound = sigma_bound(d, r0, delta, bi, bj);
+        let bound = sigma_bound(d, r0, delta, &bi, &bj);
         for m in 0..40 {
             // the pair vector moved by up to delta (across r̂ for most samples)
             let dir = unit(&mut rng);
@@ -269,7 +270,7 @@ fn berne_pechukas_bound_holds_over_every_allowed_motion() {
                 let t = if m % 5 == 0 { theta * rng.gen::<f64>() } else { theta * 0.999_999 };
                 (Quat::from_axis_angle(axis, t) * q).normalize()
             };
-            let (qi2, qj2) = (turn(qi, bi.0, bi.3, &mut rng), turn(qj, bj.0, bj.3, &mut rng));
+            let (qi2, qj2) = (turn(qi, bi.n, ti, &mut rng), turn(qj, bj.n, tj, &mut rng));
             let r = d + step;
             let (gi, gj) = (Sym3::rotate_diag(&qi2.to_mat(), ri * ri), Sym3::rotate_diag(&qj2.to_mat(), rj * rj));
             let g = BpGeometry::new(&gi, &gj, r);
