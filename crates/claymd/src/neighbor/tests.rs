@@ -187,6 +187,17 @@ proptest! {
     }
 }
 
+/// Platelets (semi-axes 1, 1, 0.1 µm) as placed, in a 10 µm box.
+fn platelets_in_box(particles: Particles) -> System {
+    System {
+        particles,
+        species: vec![Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)],
+        domain: Domain::new(DVec3::ZERO, DVec3::splat(10.0)),
+        step: 0,
+        time: 0.0,
+    }
+}
+
 #[test]
 fn gap_aware_list_leaves_out_far_pairs_of_a_stack_and_rebuilds_on_rotation() {
     // a column of 12 parallel platelets 0.25 µm apart: the plain list holds every pair within
@@ -195,13 +206,7 @@ fn gap_aware_list_leaves_out_far_pairs_of_a_stack_and_rebuilds_on_rotation() {
     for k in 0..12 {
         p.push(k + 1, 0, DVec3::new(5.0, 5.0, 1.0 + 0.25 * k as f64), Quat::IDENTITY);
     }
-    let mut sys = System {
-        particles: p,
-        species: vec![Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)],
-        domain: Domain::new(DVec3::ZERO, DVec3::splat(10.0)),
-        step: 0,
-        time: 0.0,
-    };
+    let mut sys = platelets_in_box(p);
     let mut plain = NeighborList::new(2.25, 0.1);
     plain.build(&mut sys).unwrap();
     let mut gap = NeighborList::new(2.25, 0.1).with_gap_filter(Some(0.25));
@@ -294,13 +299,7 @@ fn berne_pechukas_bound_leaves_out_the_far_pairs_of_stacks_and_of_side_by_side_p
         p.push(k + 1, 0, DVec3::new(5.0, 5.0, 1.0 + 0.25 * k as f64), Quat::IDENTITY);
         p.push(k + 13, 0, DVec3::new(7.05, 5.0, 1.125 + 0.25 * k as f64), Quat::IDENTITY);
     }
-    let mut sys = System {
-        particles: p,
-        species: vec![Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6)],
-        domain: Domain::new(DVec3::ZERO, DVec3::splat(10.0)),
-        step: 0,
-        time: 0.0,
-    };
+    let mut sys = platelets_in_box(p);
     let mut support = NeighborList::new(2.25, 0.1).with_gap_filter(Some(0.25));
     support.build(&mut sys).unwrap();
     let mut bp = NeighborList::new(2.25, 0.1).with_gap_filter(Some(0.25)).with_berne_pechukas_gap(true);
