@@ -211,7 +211,8 @@ fn reference_forces_follow_the_fidelity_formulas_term_by_term() {
         let (tr, _) = eval(&reference, qi, qj, r).unwrap();
         assert_eq!(te.energy, tr.energy, "energies agree");
         // independent evaluation of the weight terms (docs/model.md#forces-and-torques), A = 1: w' = 2c
-        let (si, sj) = (exact.site(0, qi), exact.site(0, qj));
+        // the matrices G_k of the sites (`site` leaves them zero for the closed form)
+        let (si, sj) = (exact.full_site(0, qi), exact.full_site(0, qj));
         let rl = r.length();
         let rh = r / rl;
         let (ci, cj) = (si.n.dot(rh), sj.n.dot(rh));

@@ -85,10 +85,14 @@ pub struct Clay {
     /// (a², c² − a²) per type when every type is a body of revolution about its normal
     /// (semi-axes a = b), for the screen's closed form; `None` otherwise
     axial: Option<Vec<(f64, f64)>>,
+    /// (w_a, w_c − w_a) when the pair is evaluated in closed form: bodies of revolution with
+    /// equal in-plane wells and the Berne–Pechukas gap; the sites then hold only the normal
+    axial_wells: Option<(f64, f64)>,
     well: DVec3,
 }
 
-/// Per-particle data: shape and well matrices and the normal.
+/// Per-particle data: shape and well matrices and the normal (the normal alone, the matrices
+/// left zero, where the pair is evaluated in closed form: see [`Clay::full_site`]).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ClaySite {
     /// G_k = A_kᵀ S_k² A_k
@@ -134,14 +138,19 @@ impl Clay {
             }
         }
         let mu = p.mu;
+        let axial: Option<Vec<(f64, f64)>> =
+            radii.iter().all(|r| r.x == r.y).then(|| radii.iter().map(|r| (r.x * r.x, r.z * r.z - r.x * r.x)).collect());
+        let well = DVec3::new(p.face_wells.x.powf(-1.0 / mu), p.face_wells.y.powf(-1.0 / mu), p.face_wells.z.powf(-1.0 / mu));
+        let closed_form = axial.is_some() && well.x == well.y && p.gap == GapModel::BernePechukas;
         Clay {
             cutsq: p.cutoff * p.cutoff,
             ntypes,
             shape2: radii.iter().map(|r| *r * *r).collect(),
             lshape: radii.iter().map(|r| (r.x * r.y + r.z * r.z) * (r.x * r.y).sqrt()).collect(),
             gap_cut,
-            axial: radii.iter().all(|r| r.x == r.y).then(|| radii.iter().map(|r| (r.x * r.x, r.z * r.z - r.x * r.x)).collect()),
-            well: DVec3::new(p.face_wells.x.powf(-1.0 / mu), p.face_wells.y.powf(-1.0 / mu), p.face_wells.z.powf(-1.0 / mu)),
+            axial,
+            axial_wells: closed_form.then_some((well.x, well.z - well.x)),
+            well,
             p,
         }
     }
@@ -173,12 +182,45 @@ impl Clay {
     }
 
     /// Full evaluation with the pair's details, or `None` when the gap exceeds `gap_cut`.
-    /// The gap is computed first (G⁻¹ only), so pairs beyond the gap cut-off cost little.
+    /// The gap is computed first, so pairs beyond the gap cut-off cost little. Bodies of
+    /// revolution with axial wells take the closed form of [`Clay::axial_terms`], any other
+    /// shape (or the exact gap) the matrices of [`Clay::general_terms`]; the rest is common.
     #[inline(always)]
     pub fn evaluate(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3, gap_cut: f64) -> Option<(PairTerms, ClayPairInfo)> {
+        let o = match self.axial_wells {
+            Some(wells) => self.axial_terms(ki, kj, si, sj, r, gap_cut, wells)?,
+            None => self.general_terms(ki, kj, si, sj, r, gap_cut)?,
+        };
+        Some(self.assemble(si, sj, &o))
+    }
+
+    /// The same pair with the 3×3 matrices of the sites (built by [`Clay::full_site`]),
+    /// whatever the shape: the reference the closed form is tested against.
+    pub fn evaluate_general(
+        &self,
+        ki: u32,
+        kj: u32,
+        si: &ClaySite,
+        sj: &ClaySite,
+        r: DVec3,
+        gap_cut: f64,
+    ) -> Option<(PairTerms, ClayPairInfo)> {
+        let o = self.general_terms(ki, kj, si, sj, r, gap_cut)?;
+        Some(self.assemble(si, sj, &o))
+    }
+
+    /// The site with its matrices G_k, B_k and normal n_k, whichever kernel applies.
+    pub fn full_site(&self, kind: u32, q: Quat) -> ClaySite {
+        let r = q.to_mat();
+        ClaySite { g: Sym3::rotate_diag(&r, self.shape2[kind as usize]), b: Sym3::rotate_diag(&r, self.well), n: r.z_axis }
+    }
+
+    /// Gap, its derivatives and the η, χ factors from the matrices G = G_i + G_j and
+    /// B = B_i + B_j (Berne–Pechukas or exact gap, any shape).
+    #[inline(always)]
+    fn general_terms(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3, gap_cut: f64) -> Option<Orientation> {
         let BpGeometry { rsq, r: rlen, rinv, rhat, ginv, det_g, kappa, sigma12 } = BpGeometry::new(&si.g, &sj.g, r);
         let hs = sigma12 * sigma12 * sigma12 * 0.5 / rsq;
-        // the gap and its derivatives ∂h/∂r, ∂h/∂θ_i, ∂h/∂θ_j
         // G_iκ and G_jκ: the Berne–Pechukas contact arms (x_c − x_i = G_iκ, x_c − x_j = −G_jκ)
         let (gik, gjk) = (si.g.mul_vec(kappa), sj.g.mul_vec(kappa));
         // the gap, its derivatives ∂h/∂r, ∂h/∂θ_i, ∂h/∂θ_j, and the arms to x_a (on i) and x_b (on j)
@@ -200,7 +242,159 @@ impl Clay {
                 (e.d, e.n, e.n.cross(pi), e.n.cross(pj), pi, -pj)
             }
         };
+        let eta_base = 2.0 * self.lshape[ki as usize] * self.lshape[kj as usize] / det_g;
+        let eta = if self.p.upsilon == 0.0 { 1.0 } else { eta_base.powf(0.5 * self.p.upsilon) };
+        let (binv, _) = si.b.add(&sj.b).inverse_det();
+        let iota = binv.mul_vec(r);
+        let chi_base = 2.0 * iota.dot(rhat) * rinv;
+        let (chi, dchi_pref) = self.chi(chi_base, rsq);
+        let (deta_i, deta_j) = if self.p.upsilon == 0.0 {
+            (DVec3::ZERO, DVec3::ZERO)
+        } else {
+            (self.p.upsilon * eta * si.g.commutator_axial(&ginv), self.p.upsilon * eta * sj.g.commutator_axial(&ginv))
+        };
+        Some(Orientation {
+            rinv,
+            rhat,
+            h,
+            sigma12,
+            dh_dr,
+            dh_i,
+            dh_j,
+            arm_a,
+            arm_b,
+            gik,
+            gjk,
+            eta,
+            chi,
+            dchi_dr: dchi_pref * (iota - iota.dot(rhat) * rhat),
+            dchi_i: dchi_pref * iota.cross(si.b.mul_vec(iota)),
+            dchi_j: dchi_pref * iota.cross(sj.b.mul_vec(iota)),
+            deta_i,
+            deta_j,
+        })
+    }
 
+    /// The same in closed form for bodies of revolution with axial wells
+    /// (docs/model.md#the-clay-potential, as [Gay-Berne](super::gay_berne::GayBerne)'s): with
+    /// G = αI + δ_i n_in_iᵀ + δ_j n_jn_jᵀ (α = a_i² + a_j², δ = c² − a²), c = n_i·n_j,
+    /// E = (α + δ_i)(α + δ_j) − δ_iδ_j c², p = n_i·r, q = n_j·r: det G = αE and
+    /// κ = G⁻¹r = (r − λ_in_i − λ_jn_j)/α, λ_i = δ_i((α + δ_j)p − cδ_jq)/E,
+    /// λ_j = δ_j((α + δ_i)q − cδ_ip)/E; G_kκ = a_k²κ + δ_k(n_k·κ)n_k,
+    /// κ × G_kκ = δ_k(n_k·κ) κ × n_k; B = βI + γ(n_in_iᵀ + n_jn_jᵀ) (β = 2w_a, γ = w_c − w_a)
+    /// likewise, ι × B_kι = γ(n_k·ι) ι × n_k, and with γ = 0 (equal wells, the default)
+    /// χ = (2/β)^μ exactly, with no derivative; the η torque's axial vector of
+    /// G_kG⁻¹ − G⁻¹G_k is ±δ_iδ_j c (n_i × n_j)/E (+ for i, − for j).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn axial_terms(
+        &self,
+        ki: u32,
+        kj: u32,
+        si: &ClaySite,
+        sj: &ClaySite,
+        r: DVec3,
+        gap_cut: f64,
+        (w_a, gamma): (f64, f64),
+    ) -> Option<Orientation> {
+        let ax = self.axial.as_deref().unwrap_or_default();
+        let ((ai2, di), (aj2, dj)) = (ax[ki as usize], ax[kj as usize]);
+        let (ni, nj) = (si.n, sj.n);
+        let rsq = r.length_squared();
+        let rlen = rsq.sqrt();
+        let rinv = 1.0 / rlen;
+        let rhat = r * rinv;
+        let c = ni.dot(nj);
+        // (M⁻¹v, 1/E) for M = αI + d_i n_in_iᵀ + d_j n_jn_jᵀ
+        let solve = |alpha: f64, d_i: f64, d_j: f64, v: DVec3| -> (DVec3, f64) {
+            let (ei, ej, dd) = (alpha + d_i, alpha + d_j, d_i * d_j);
+            let ie = 1.0 / (ei * ej - dd * c * c);
+            let (p, q) = (ni.dot(v), nj.dot(v));
+            let li = d_i * (ej * p - c * d_j * q) * ie;
+            let lj = d_j * (ei * q - c * d_i * p) * ie;
+            ((v - li * ni - lj * nj) * (1.0 / alpha), ie)
+        };
+        let alpha = ai2 + aj2;
+        let (kappa, inv_e) = solve(alpha, di, dj, r);
+        let sigma12 = 1.0 / (0.5 * kappa.dot(rhat) * rinv).sqrt();
+        let h = rlen - sigma12;
+        if h > gap_cut {
+            return None;
+        }
+        let hs = sigma12 * sigma12 * sigma12 * 0.5 / rsq;
+        let (nik, njk) = (ni.dot(kappa), nj.dot(kappa));
+        let (gik, gjk) = (ai2 * kappa + (di * nik) * ni, aj2 * kappa + (dj * njk) * nj);
+        let s = sigma12 * rinv;
+        let (eta, deta_i) = if self.p.upsilon == 0.0 {
+            (1.0, DVec3::ZERO)
+        } else {
+            let eta = (2.0 * self.lshape[ki as usize] * self.lshape[kj as usize] * inv_e / alpha).powf(0.5 * self.p.upsilon);
+            (eta, (self.p.upsilon * eta * di * dj * c * inv_e) * ni.cross(nj))
+        };
+        let (chi, dchi_dr, dchi_i, dchi_j) = if gamma == 0.0 {
+            (self.chi(2.0 / (2.0 * w_a), rsq).0, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO)
+        } else {
+            let (iota, _) = solve(2.0 * w_a, gamma, gamma, r);
+            let (chi, dchi_pref) = self.chi(2.0 * iota.dot(rhat) * rinv, rsq);
+            let g = dchi_pref * gamma;
+            (chi, dchi_pref * (iota - iota.dot(rhat) * rhat), (g * ni.dot(iota)) * iota.cross(ni), (g * nj.dot(iota)) * iota.cross(nj))
+        };
+        Some(Orientation {
+            rinv,
+            rhat,
+            h,
+            sigma12,
+            dh_dr: rhat + hs * (kappa - kappa.dot(rhat) * rhat),
+            dh_i: (hs * di * nik) * kappa.cross(ni),
+            dh_j: (hs * dj * njk) * kappa.cross(nj),
+            arm_a: gik * s,
+            arm_b: -gjk * s,
+            gik,
+            gjk,
+            eta,
+            chi,
+            dchi_dr,
+            dchi_i,
+            dchi_j,
+            deta_i,
+            deta_j: -deta_i,
+        })
+    }
+
+    /// χ = base^μ and the factor 4μ base^(μ−1)/r² of its derivatives.
+    #[inline(always)]
+    fn chi(&self, base: f64, rsq: f64) -> (f64, f64) {
+        if self.p.mu == 1.0 {
+            (base, 4.0 / rsq)
+        } else {
+            (base.powf(self.p.mu), 4.0 * self.p.mu * base.powf(self.p.mu - 1.0) / rsq)
+        }
+    }
+
+    /// The pair's energy, force and torques from its gap and orientation factors: the face
+    /// weights and domains, the four radial functions and the chain rule through h, w, η, χ.
+    #[inline(always)]
+    fn assemble(&self, si: &ClaySite, sj: &ClaySite, o: &Orientation) -> (PairTerms, ClayPairInfo) {
+        let Orientation {
+            rinv,
+            rhat,
+            h,
+            sigma12,
+            dh_dr,
+            dh_i,
+            dh_j,
+            arm_a,
+            arm_b,
+            gik,
+            gjk,
+            eta,
+            chi,
+            dchi_dr,
+            dchi_i,
+            dchi_j,
+            deta_i,
+            deta_j,
+        } = *o;
         // face weights and domains
         let ci = si.n.dot(rhat);
         let cj = sj.n.dot(rhat);
@@ -219,20 +413,7 @@ impl Clay {
         let du_dwi = wj * u_ab + fj * u_ae - wj * u_eb - fj * u_ee;
         let du_dwj = wi * u_ab - wi * u_ae + fi * u_eb - fi * u_ee;
 
-        // η and χ
-        let eta_base = 2.0 * self.lshape[ki as usize] * self.lshape[kj as usize] / det_g;
-        let eta = if self.p.upsilon == 0.0 { 1.0 } else { eta_base.powf(0.5 * self.p.upsilon) };
-        let (binv, _) = si.b.add(&sj.b).inverse_det();
-        let iota = binv.mul_vec(r);
-        let chi_base = 2.0 * iota.dot(rhat) * rinv;
-        let (chi, dchi_pref) = if self.p.mu == 1.0 {
-            (chi_base, 4.0 / rsq)
-        } else {
-            (chi_base.powf(self.p.mu), 4.0 * self.p.mu * chi_base.powf(self.p.mu - 1.0) / rsq)
-        };
         let ec = eta * chi;
-
-        let dchi_dr = dchi_pref * (iota - iota.dot(rhat) * rhat);
         let vi = du_dwi * wpi * (si.n - ci * rhat);
         let vj = du_dwj * wpj * (sj.n - cj * rhat);
         let v = vi + vj;
@@ -242,16 +423,14 @@ impl Clay {
         };
         let force_i = ec * du * dh_dr + weight_force + u * eta * dchi_dr;
 
-        let torque = |sk: &ClaySite, dh: DVec3, du_dwk: f64, wpk: f64| -> DVec3 {
-            let gk = sk.g.mul_vec(kappa);
-            let dchi = dchi_pref * iota.cross(sk.b.mul_vec(iota));
+        let torque = |sk: &ClaySite, dh: DVec3, dchi: DVec3, deta: DVec3, gk: DVec3, du_dwk: f64, wpk: f64| -> DVec3 {
             let mut t = -ec * du * dh - u * eta * dchi;
             t += match self.p.forces {
                 ForceModel::Exact => -ec * du_dwk * wpk * sk.n.cross(rhat),
                 ForceModel::Reference => ec * rinv * rinv * rinv * v.cross(gk),
             };
             if self.p.upsilon != 0.0 {
-                t -= u * chi * self.p.upsilon * eta * sk.g.commutator_axial(&ginv);
+                t -= u * chi * deta;
             }
             t
         };
@@ -260,13 +439,38 @@ impl Clay {
         let terms = PairTerms {
             energy: u * ec,
             force_i,
-            torque_i: torque(si, dh_i, du_dwi, wpi),
-            torque_j: torque(sj, dh_j, du_dwj, wpj),
+            torque_i: torque(si, dh_i, dchi_i, deta_i, gik, du_dwi, wpi),
+            torque_j: torque(sj, dh_j, dchi_j, deta_j, gjk, du_dwj, wpj),
             assoc,
             contact,
         };
-        Some((terms, ClayPairInfo { h, sigma12, eta, chi, w: (wi, wj), faces: (alpha, beta), u_gb: u }))
+        (terms, ClayPairInfo { h, sigma12, eta, chi, w: (wi, wj), faces: (alpha, beta), u_gb: u })
     }
+}
+
+/// What the two evaluation paths hand to [`Clay::assemble`]: the gap h with ∂h/∂r and
+/// ∂h/∂θ_k, the contact arms, η with υη times the axial vector of its derivative, and χ with
+/// ∂χ/∂r and ∂χ/∂θ_k.
+#[derive(Clone, Copy, Debug)]
+struct Orientation {
+    rinv: f64,
+    rhat: DVec3,
+    h: f64,
+    sigma12: f64,
+    dh_dr: DVec3,
+    dh_i: DVec3,
+    dh_j: DVec3,
+    arm_a: DVec3,
+    arm_b: DVec3,
+    gik: DVec3,
+    gjk: DVec3,
+    eta: f64,
+    chi: f64,
+    dchi_dr: DVec3,
+    dchi_i: DVec3,
+    dchi_j: DVec3,
+    deta_i: DVec3,
+    deta_j: DVec3,
 }
 
 impl PairInteraction for Clay {
@@ -276,10 +480,14 @@ impl PairInteraction for Clay {
         self.p.cutoff
     }
 
+    /// The normal alone for the closed form, else with the matrices ([`Clay::full_site`]).
     #[inline]
     fn site(&self, kind: u32, q: Quat) -> ClaySite {
-        let r = q.to_mat();
-        ClaySite { g: Sym3::rotate_diag(&r, self.shape2[kind as usize]), b: Sym3::rotate_diag(&r, self.well), n: r.z_axis }
+        if self.axial_wells.is_some() {
+            ClaySite { n: q.to_mat().z_axis, ..ClaySite::default() }
+        } else {
+            self.full_site(kind, q)
+        }
     }
 
     #[inline]
@@ -368,7 +576,8 @@ mod tests {
                     Quat::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
                 };
                 let (ki, kj) = (rng.gen_range(0..radii.len()) as u32, rng.gen_range(0..radii.len()) as u32);
-                let (si, sj) = (c.site(ki, q(&mut rng)), c.site(kj, q(&mut rng)));
+                let (qi, qj) = (q(&mut rng), q(&mut rng));
+                let (si, sj) = (c.site(ki, qi), c.site(kj, qj));
                 let r = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5) * 4.4;
                 if r.length() >= 2.25 || r.length() < 0.05 {
                     continue;
@@ -378,10 +587,97 @@ mod tests {
                 let screened = c.pair(ki, kj, &si, &sj, r);
                 assert_eq!(full.is_some(), screened.is_some(), "screen and gap cut-off disagree at r = {r:?} (case {case})");
                 kept += usize::from(full.is_some());
-                let h = BpGeometry::new(&si.g, &sj.g, r).gap();
+                let h = BpGeometry::new(&c.full_site(ki, qi).g, &c.full_site(kj, qj).g, r).gap();
                 near += usize::from((h - gc).abs() < 0.05);
             }
             assert!(kept > 100 && near > 100, "some pairs interact, some lie near the gap cut-off (case {case}: {kept}, {near})");
+        }
+    }
+
+    #[test]
+    fn closed_form_for_bodies_of_revolution_equals_the_general_matrices() {
+        // two platelet sizes, equal wells (χ constant: 1 with unit wells, the default) and
+        // axial wells (χ varies),
+        // several η, χ and weight exponents and both force models: every pair within the gap
+        // cut-off at random separations and orientations, the closed form (the sites of
+        // `site`) against the matrices (`full_site`), energy, force, torques, contact and details
+        let radial =
+            [RadialParams { gamma_sb: 1.0, sigma: 0.01, c12: 1e-3, c6: 2.0, c3: 1.0, h_th: 0.001, a_q: 2e5, b_q: -500.0, c_q: 0.5 }; 6];
+        let base = ClayParams {
+            upsilon: 0.0,
+            mu: 1.0,
+            a_exp: 1.0,
+            cutoff: 2.25,
+            face_wells: DVec3::ONE,
+            radial,
+            forces: ForceModel::Exact,
+            gap: GapModel::BernePechukas,
+            h_assoc: 0.02,
+        };
+        let radii = [DVec3::new(1.0, 1.0, 0.1), DVec3::new(0.6, 0.6, 0.15)];
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        let q = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus| {
+            Quat::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
+        };
+        let close = |a: DVec3, b: DVec3, scale: f64| (a - b).length() <= 1e-11 * scale;
+        let mut compared = 0;
+        for (upsilon, mu, a_exp, wells, forces) in [
+            (0.0, 1.0, 1.0, DVec3::ONE, ForceModel::Exact),
+            (0.0, 1.0, 1.0, DVec3::ONE, ForceModel::Reference),
+            (1.0, 1.0, 1.0, DVec3::splat(0.5), ForceModel::Exact),
+            (0.0, 2.0, 1.0, DVec3::splat(2.0), ForceModel::Reference),
+            (1.0, 1.0, 1.0, DVec3::new(0.4, 0.4, 1.0), ForceModel::Exact),
+            (2.0, 1.7, 1.5, DVec3::new(1.3, 1.3, 0.7), ForceModel::Exact),
+            (1.3, 0.8, 1.0, DVec3::new(0.5, 0.5, 2.0), ForceModel::Reference),
+        ] {
+            let c = Clay::new(ClayParams { upsilon, mu, a_exp, face_wells: wells, forces, ..base.clone() }, &radii);
+            assert!(c.axial_wells.is_some(), "bodies of revolution with axial wells take the closed form");
+            for _ in 0..4000 {
+                let (ki, kj) = (rng.gen_range(0..2u32), rng.gen_range(0..2u32));
+                let (qi, qj) = (q(&mut rng), q(&mut rng));
+                let r = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
+                    * (0.25 + 2.0 * rng.gen::<f64>());
+                let gc = c.gap_cutoff(ki, kj);
+                let (fi, fj) = (c.full_site(ki, qi), c.full_site(kj, qj));
+                let a = c.evaluate(ki, kj, &c.site(ki, qi), &c.site(kj, qj), r, gc);
+                let g = c.evaluate_general(ki, kj, &fi, &fj, r, gc);
+                // away from the gap cut-off, where the two may round to different sides
+                if (BpGeometry::new(&fi.g, &fj.g, r).gap() - gc).abs() < 1e-9 {
+                    continue;
+                }
+                assert_eq!(a.is_some(), g.is_some(), "gap cut-off at r = {r:?}");
+                let (Some((a, ai)), Some((g, gi))) = (a, g) else { continue };
+                let scale = g.force_i.length().max(g.torque_i.length()).max(g.torque_j.length()).max(1e-300);
+                assert!((a.energy - g.energy).abs() <= 1e-11 * g.energy.abs().max(1e-300), "energy {} vs {}", a.energy, g.energy);
+                for (x, y) in [(a.force_i, g.force_i), (a.torque_i, g.torque_i), (a.torque_j, g.torque_j)] {
+                    assert!(close(x, y, scale), "{x:?} vs {y:?} (υ {upsilon}, μ {mu}, A {a_exp}, types {ki} {kj})");
+                }
+                let (ca, cg) = (a.contact.expect("contact"), g.contact.expect("contact"));
+                assert!(
+                    (ca.h - cg.h).abs() <= 1e-12 && (ai.eta - gi.eta).abs() <= 1e-12 * gi.eta && (ai.chi - gi.chi).abs() <= 1e-12 * gi.chi
+                );
+                for (x, y) in [
+                    (ca.gap_normal, cg.gap_normal),
+                    (ca.arm_a, cg.arm_a),
+                    (ca.arm_b, cg.arm_b),
+                    (ca.arm_c_i, cg.arm_c_i),
+                    (ca.arm_c_j, cg.arm_c_j),
+                ] {
+                    assert!(close(x, y, 1.0), "contact {x:?} vs {y:?}");
+                }
+                assert_eq!((ai.w, ai.faces, a.assoc), (gi.w, gi.faces, g.assoc));
+                compared += 1;
+            }
+        }
+        assert!(compared > 15_000, "{compared} pairs compared");
+        // unequal in-plane wells, a biaxial shape or the exact gap keep the matrices
+        let cases = [
+            (ClayParams { face_wells: DVec3::new(0.4, 0.5, 1.0), ..base.clone() }, radii[0]),
+            (base.clone(), DVec3::new(1.0, 0.8, 0.1)),
+            (ClayParams { gap: GapModel::Exact, ..base.clone() }, radii[0]),
+        ];
+        for (p, shape) in cases {
+            assert!(Clay::new(p, &[shape]).axial_wells.is_none());
         }
     }
 }
