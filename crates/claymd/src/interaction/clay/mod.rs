@@ -183,8 +183,8 @@ impl Clay {
 
     /// Full evaluation with the pair's details, or `None` when the gap exceeds `gap_cut`.
     /// The gap is computed first, so pairs beyond the gap cut-off cost little. Bodies of
-    /// revolution with axial wells take the closed form of [`Clay::axial_terms`], any other
-    /// shape (or the exact gap) the matrices of [`Clay::general_terms`]; the rest is common.
+    /// revolution with axial wells take the closed form (docs/model.md#orientation-factors), any
+    /// other shape (or the exact gap) the matrices of [`Clay::evaluate_general`]; the rest is common.
     #[inline(always)]
     pub fn evaluate(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3, gap_cut: f64) -> Option<(PairTerms, ClayPairInfo)> {
         let o = match self.axial_wells {
