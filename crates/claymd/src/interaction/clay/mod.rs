@@ -88,6 +88,10 @@ pub struct Clay {
     /// (w_a, w_c − w_a) when the pair is evaluated in closed form: bodies of revolution with
     /// equal in-plane wells and the Berne–Pechukas gap; the sites then hold only the normal
     axial_wells: Option<(f64, f64)>,
+    /// 1/(a_i² + a_j²) per type pair (the closed form's 1/α)
+    inv_alpha: Vec<f64>,
+    /// the radial functions by the domains of the two platelets ([`Domain`] as index)
+    radial_of: [[RadialParams; 3]; 3],
     well: DVec3,
 }
 
@@ -142,6 +146,14 @@ impl Clay {
             radii.iter().all(|r| r.x == r.y).then(|| radii.iter().map(|r| (r.x * r.x, r.z * r.z - r.x * r.x)).collect());
         let well = DVec3::new(p.face_wells.x.powf(-1.0 / mu), p.face_wells.y.powf(-1.0 / mu), p.face_wells.z.powf(-1.0 / mu));
         let closed_form = axial.is_some() && well.x == well.y && p.gap == GapModel::BernePechukas;
+        let inv_alpha = (0..ntypes * ntypes)
+            .map(|k| {
+                let (a, b) = (radii[k / ntypes], radii[k % ntypes]);
+                1.0 / (a.x * a.x + b.x * b.x)
+            })
+            .collect();
+        let domains = [Domain::Af, Domain::Si, Domain::E];
+        let radial_of = domains.map(|a| domains.map(|b| p.radial[index(DomainPair::of(a, b))]));
         Clay {
             cutsq: p.cutoff * p.cutoff,
             ntypes,
@@ -150,6 +162,8 @@ impl Clay {
             gap_cut,
             axial,
             axial_wells: closed_form.then_some((well.x, well.z - well.x)),
+            inv_alpha,
+            radial_of,
             well,
             p,
         }
@@ -306,16 +320,17 @@ impl Clay {
         let rhat = r * rinv;
         let c = ni.dot(nj);
         // (M⁻¹v, 1/E) for M = αI + d_i n_in_iᵀ + d_j n_jn_jᵀ
-        let solve = |alpha: f64, d_i: f64, d_j: f64, v: DVec3| -> (DVec3, f64) {
+        let solve = |alpha: f64, inv_alpha: f64, d_i: f64, d_j: f64, v: DVec3| -> (DVec3, f64) {
             let (ei, ej, dd) = (alpha + d_i, alpha + d_j, d_i * d_j);
             let ie = 1.0 / (ei * ej - dd * c * c);
             let (p, q) = (ni.dot(v), nj.dot(v));
             let li = d_i * (ej * p - c * d_j * q) * ie;
             let lj = d_j * (ei * q - c * d_i * p) * ie;
-            ((v - li * ni - lj * nj) * (1.0 / alpha), ie)
+            ((v - li * ni - lj * nj) * inv_alpha, ie)
         };
         let alpha = ai2 + aj2;
-        let (kappa, inv_e) = solve(alpha, di, dj, r);
+        let inv_alpha = self.inv_alpha[ki as usize * self.ntypes + kj as usize];
+        let (kappa, inv_e) = solve(alpha, inv_alpha, di, dj, r);
         let sigma12 = 1.0 / (0.5 * kappa.dot(rhat) * rinv).sqrt();
         let h = rlen - sigma12;
         if h > gap_cut {
@@ -328,13 +343,13 @@ impl Clay {
         let (eta, deta_i) = if self.p.upsilon == 0.0 {
             (1.0, DVec3::ZERO)
         } else {
-            let eta = (2.0 * self.lshape[ki as usize] * self.lshape[kj as usize] * inv_e / alpha).powf(0.5 * self.p.upsilon);
+            let eta = (2.0 * self.lshape[ki as usize] * self.lshape[kj as usize] * inv_e * inv_alpha).powf(0.5 * self.p.upsilon);
             (eta, (self.p.upsilon * eta * di * dj * c * inv_e) * ni.cross(nj))
         };
         let (chi, dchi_dr, dchi_i, dchi_j) = if gamma == 0.0 {
             (self.chi(2.0 / (2.0 * w_a), rsq).0, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO)
         } else {
-            let (iota, _) = solve(2.0 * w_a, gamma, gamma, r);
+            let (iota, _) = solve(2.0 * w_a, 0.5 / w_a, gamma, gamma, r);
             let (chi, dchi_pref) = self.chi(2.0 * iota.dot(rhat) * rinv, rsq);
             let g = dchi_pref * gamma;
             (chi, dchi_pref * (iota - iota.dot(rhat) * rhat), (g * ni.dot(iota)) * iota.cross(ni), (g * nj.dot(iota)) * iota.cross(nj))
@@ -402,7 +417,7 @@ impl Clay {
         let (wj, wpj) = self.weight(cj);
         let alpha = if ci >= 0.0 { Domain::Si } else { Domain::Af };
         let beta = if cj >= 0.0 { Domain::Af } else { Domain::Si };
-        let rad = |a: Domain, b: Domain| self.p.radial[index(DomainPair::of(a, b))].eval(h);
+        let rad = |a: Domain, b: Domain| self.radial_of[a as usize][b as usize].eval(h);
         let (u_ab, d_ab) = rad(alpha, beta);
         let (u_ae, d_ae) = rad(alpha, Domain::E);
         let (u_eb, d_eb) = rad(Domain::E, beta);
