@@ -131,8 +131,9 @@ fn default_run_is_a_compression_experiment_with_curves_figures_and_pictures() {
 fn the_built_in_default_reaches_every_target_in_equilibrium() {
     // the whole built-in default, as `claymd run` gives it (about 5 minutes on 2 cores): every
     // target converged, the isotropic stage at p' = 0.1 kPa, and friction holding the sample
-    // on unloading: C_s ≈ 0 (−7.4e-6 since 2026-12-18's FIRE fix, −7.3e-6 with bounds a
-    // hundred times tighter, +8e-6 with the gap-gradient friction normal; its sign changes
+    // on unloading: C_s ≈ 0 (−8.3e-5 since 2026-12-21's closed-form clay kernel, −7.4e-6
+    // before it from round-off alone, −7.3e-6 with bounds a hundred times tighter, +8e-6
+    // with the gap-gradient friction normal; its sign changes
     // with FIRE's path, −6e-5 … +5e-5 over the loading's numerics on one prepared sample and
     // −1.3e-4 … +1.0e-4 over whole runs with their own preparations, in
     // docs/model.md#numerical-convergence, so a sign is not what this sample resolves), far
