@@ -86,6 +86,18 @@ pub trait PairInteraction: Sync {
     fn pair_screened(&self, kind_i: u32, kind_j: u32, si: &Self::Site, sj: &Self::Site, r: DVec3) -> Option<PairTerms> {
         self.pair(kind_i, kind_j, si, sj, r)
     }
+
+    /// What the force loop calls per listed pair: [`PairInteraction::may_interact`], then
+    /// [`PairInteraction::pair_screened`] for a pair that passed. An implementation may fuse
+    /// the two (reusing what the test computed); the result must be the same, bit for bit.
+    #[inline(always)]
+    fn pair_checked(&self, kind_i: u32, kind_j: u32, si: &Self::Site, sj: &Self::Site, r: DVec3, rsq: f64) -> Option<PairTerms> {
+        if self.may_interact(kind_i, kind_j, si, sj, r, rsq) {
+            self.pair_screened(kind_i, kind_j, si, sj, r)
+        } else {
+            None
+        }
+    }
 }
 
 /// Totals of one force evaluation.
@@ -278,8 +290,7 @@ fn first_pass<I: PairInteraction>(
             let j = c.nl.partner[k] as usize;
             let r = c.sys.domain.minimum_image(p.x[j] - xi);
             let (kj, sj) = (p.kind[j], &c.sites[j]);
-            let pair =
-                if c.inter.may_interact(ki, kj, si, sj, r, r.length_squared()) { c.inter.pair_screened(ki, kj, si, sj, r) } else { None };
+            let pair = c.inter.pair_checked(ki, kj, si, sj, r, r.length_squared());
             // a pair that does not interact can only hold a spring if its row has contacts:
             // rows without any skip the history entirely (no memory traffic per listed pair)
             if let (Some(fs), None, true) = (c.friction, &pair, row_had_contacts) {

@@ -202,7 +202,7 @@ impl Clay {
     #[inline(always)]
     pub fn evaluate(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3, gap_cut: f64) -> Option<(PairTerms, ClayPairInfo)> {
         let o = match self.axial_wells {
-            Some(wells) => self.axial_terms(ki, kj, si, sj, r, gap_cut, wells)?,
+            Some(wells) => self.axial_terms(ki, kj, si, sj, r, gap_cut, wells, &self.axial_pre(ki, kj, si, sj, r))?,
             None => self.general_terms(ki, kj, si, sj, r, gap_cut)?,
         };
         Some(self.assemble(si, sj, &o))
@@ -289,6 +289,18 @@ impl Clay {
         })
     }
 
+    /// The dot products and E the closed form and the screen share (bodies of revolution).
+    #[inline(always)]
+    fn axial_pre(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3) -> AxialPre {
+        let ax = self.axial.as_deref().unwrap_or_default();
+        let ((ai2, di), (aj2, dj)) = (ax[ki as usize], ax[kj as usize]);
+        let alpha = ai2 + aj2;
+        let rsq = r.length_squared();
+        let (p, q, c) = (si.n.dot(r), sj.n.dot(r), si.n.dot(sj.n));
+        let (ei, ej, dd) = (alpha + di, alpha + dj, di * dj);
+        AxialPre { ai2, di, aj2, dj, alpha, rsq, rlen: rsq.sqrt(), c, p, q, e: ei * ej - dd * c * c }
+    }
+
     /// The same in closed form for bodies of revolution with axial wells
     /// (docs/model.md#the-clay-potential, as [Gay-Berne](super::gay_berne::GayBerne)'s): with
     /// G = αI + δ_i n_in_iᵀ + δ_j n_jn_jᵀ (α = a_i² + a_j², δ = c² − a²), c = n_i·n_j,
@@ -310,15 +322,12 @@ impl Clay {
         r: DVec3,
         gap_cut: f64,
         (w_a, gamma): (f64, f64),
+        pre: &AxialPre,
     ) -> Option<Orientation> {
-        let ax = self.axial.as_deref().unwrap_or_default();
-        let ((ai2, di), (aj2, dj)) = (ax[ki as usize], ax[kj as usize]);
+        let AxialPre { ai2, di, aj2, dj, alpha, rsq, rlen, c, p, q, e } = *pre;
         let (ni, nj) = (si.n, sj.n);
-        let rsq = r.length_squared();
-        let rlen = rsq.sqrt();
         let rinv = 1.0 / rlen;
         let rhat = r * rinv;
-        let c = ni.dot(nj);
         // (M⁻¹v, 1/E) for M = αI + d_i n_in_iᵀ + d_j n_jn_jᵀ
         let solve = |alpha: f64, inv_alpha: f64, d_i: f64, d_j: f64, v: DVec3| -> (DVec3, f64) {
             let (ei, ej, dd) = (alpha + d_i, alpha + d_j, d_i * d_j);
@@ -328,9 +337,13 @@ impl Clay {
             let lj = d_j * (ei * q - c * d_i * p) * ie;
             ((v - li * ni - lj * nj) * inv_alpha, ie)
         };
-        let alpha = ai2 + aj2;
+        // κ = G⁻¹r with the screen's p, q and E
         let inv_alpha = self.inv_alpha[ki as usize * self.ntypes + kj as usize];
-        let (kappa, inv_e) = solve(alpha, inv_alpha, di, dj, r);
+        let (ei, ej) = (alpha + di, alpha + dj);
+        let inv_e = 1.0 / e;
+        let li = di * (ej * p - c * dj * q) * inv_e;
+        let lj = dj * (ei * q - c * di * p) * inv_e;
+        let kappa = (r - li * ni - lj * nj) * inv_alpha;
         let sigma12 = 1.0 / (0.5 * kappa.dot(rhat) * rinv).sqrt();
         let h = rlen - sigma12;
         if h > gap_cut {
@@ -488,6 +501,24 @@ struct Orientation {
     deta_j: DVec3,
 }
 
+/// For bodies of revolution: a_i², δ_i, a_j², δ_j, α = a_i² + a_j², |r|², |r|, c = n_i·n_j,
+/// p = n_i·r, q = n_j·r and E = (α + δ_i)(α + δ_j) − δ_iδ_j c², computed once per listed pair
+/// for the screen and the evaluation.
+#[derive(Clone, Copy, Debug)]
+struct AxialPre {
+    ai2: f64,
+    di: f64,
+    aj2: f64,
+    dj: f64,
+    alpha: f64,
+    rsq: f64,
+    rlen: f64,
+    c: f64,
+    p: f64,
+    q: f64,
+    e: f64,
+}
+
 impl PairInteraction for Clay {
     type Site = ClaySite;
 
@@ -553,6 +584,34 @@ impl PairInteraction for Clay {
     fn pair_screened(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3) -> Option<PairTerms> {
         self.evaluate(ki, kj, si, sj, r, self.gap_cutoff(ki, kj)).map(|(t, _)| t)
     }
+
+    /// The screen and the closed form share the pair's dot products, E and |r| (bit for bit
+    /// what [`PairInteraction::may_interact`] then [`PairInteraction::pair_screened`] give);
+    /// other shapes and gaps take the two calls.
+    #[inline(always)]
+    fn pair_checked(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3, rsq: f64) -> Option<PairTerms> {
+        let Some(wells) = self.axial_wells else {
+            return if self.may_interact(ki, kj, si, sj, r, rsq) { self.pair_screened(ki, kj, si, sj, r) } else { None };
+        };
+        if rsq >= self.cutsq {
+            return None;
+        }
+        let pre = self.axial_pre(ki, kj, si, sj, r);
+        let gc = self.gap_cutoff(ki, kj);
+        if pre.rlen > gc {
+            let AxialPre { di, dj, alpha, p, q, c, e, .. } = pre;
+            let (ei, ej, dd) = (alpha + di, alpha + dj, di * dj);
+            let adj = e * rsq - di * ej * p * p - dj * ei * q * q + 2.0 * c * dd * p * q;
+            let d = pre.rlen - gc;
+            // as `may_interact`: kept where (r − h_c)² rᵀadj(G)r ≤ 2r² det G (NaN: left out)
+            let kept = d * d * adj <= 2.0 * rsq * (alpha * e);
+            if !kept {
+                return None;
+            }
+        }
+        let o = self.axial_terms(ki, kj, si, sj, r, gc, wells, &pre)?;
+        Some(self.assemble(si, sj, &o).0)
+    }
 }
 
 #[cfg(test)]
@@ -565,7 +624,8 @@ mod tests {
     fn division_free_screen_agrees_with_the_gap_cutoff() {
         // the screen must reject exactly the pairs whose Berne–Pechukas gap exceeds h_c: the
         // closed form for bodies of revolution (one type, two types of different size) and
-        // the cofactor form for a biaxial shape
+        // the cofactor form for a biaxial shape; the fused screen and evaluation of the force
+        // loop gives what the screen and `pair` give
         let radial =
             [RadialParams { gamma_sb: 1.0, sigma: 0.01, c12: 0.0, c6: 1.0, c3: 1.0, h_th: 0.0005, a_q: 1e6, b_q: -1e3, c_q: -1.0 }; 6];
         let p = ClayParams {
@@ -601,6 +661,8 @@ mod tests {
                 let full = c.evaluate(ki, kj, &si, &sj, r, gc);
                 let screened = c.pair(ki, kj, &si, &sj, r);
                 assert_eq!(full.is_some(), screened.is_some(), "screen and gap cut-off disagree at r = {r:?} (case {case})");
+                // the force loop's fused screen and evaluation: the same terms, bit for bit
+                assert_eq!(c.pair_checked(ki, kj, &si, &sj, r, r.length_squared()), screened, "fused at r = {r:?} (case {case})");
                 kept += usize::from(full.is_some());
                 let h = BpGeometry::new(&c.full_site(ki, qi).g, &c.full_site(kj, qj).g, r).gap();
                 near += usize::from((h - gc).abs() < 0.05);
