@@ -501,6 +501,21 @@ struct Orientation {
     deta_j: DVec3,
 }
 
+/// The screen of [`Clay::may_interact`] for bodies of revolution: kept where r ≤ h_c or
+/// (r − h_c)² rᵀadj(G)r ≤ 2r² det G, with det G = αE and
+/// rᵀadj(G)r = E r² − δ_i(α + δ_j)p² − δ_j(α + δ_i)q² + 2cδ_iδ_j pq (a NaN is left out).
+#[inline(always)]
+fn axial_kept(pre: &AxialPre, gc: f64) -> bool {
+    if pre.rlen <= gc {
+        return true;
+    }
+    let AxialPre { di, dj, alpha, rsq, rlen, c, p, q, e, .. } = *pre;
+    let (ei, ej, dd) = (alpha + di, alpha + dj, di * dj);
+    let adj = e * rsq - di * ej * p * p - dj * ei * q * q + 2.0 * c * dd * p * q;
+    let d = rlen - gc;
+    d * d * adj <= 2.0 * rsq * (alpha * e)
+}
+
 /// For bodies of revolution: a_i², δ_i, a_j², δ_j, α = a_i² + a_j², |r|², |r|, c = n_i·n_j,
 /// p = n_i·r, q = n_j·r and E = (α + δ_i)(α + δ_j) − δ_iδ_j c², computed once per listed pair
 /// for the screen and the evaluation.
@@ -561,21 +576,14 @@ impl PairInteraction for Clay {
             return true;
         }
         let gc = self.gap_cutoff(ki, kj);
+        if self.axial.is_some() {
+            return axial_kept(&self.axial_pre(ki, kj, si, sj, r), gc);
+        }
         let rl = rsq.sqrt();
         if rl <= gc {
             return true;
         }
-        let (q, det) = match &self.axial {
-            Some(ax) => {
-                let ((ai, di), (aj, dj)) = (ax[ki as usize], ax[kj as usize]);
-                let alpha = ai + aj;
-                let (p, q, c) = (si.n.dot(r), sj.n.dot(r), si.n.dot(sj.n));
-                let (ei, ej, dd) = (alpha + di, alpha + dj, di * dj);
-                let e = ei * ej - dd * c * c;
-                (e * rsq - di * ej * p * p - dj * ei * q * q + 2.0 * c * dd * p * q, alpha * e)
-            }
-            None => si.g.add(&sj.g).adj_form_det(r),
-        };
+        let (q, det) = si.g.add(&sj.g).adj_form_det(r);
         let d = rl - gc;
         d * d * q <= 2.0 * rsq * det
     }
@@ -598,16 +606,8 @@ impl PairInteraction for Clay {
         }
         let pre = self.axial_pre(ki, kj, si, sj, r);
         let gc = self.gap_cutoff(ki, kj);
-        if pre.rlen > gc {
-            let AxialPre { di, dj, alpha, p, q, c, e, .. } = pre;
-            let (ei, ej, dd) = (alpha + di, alpha + dj, di * dj);
-            let adj = e * rsq - di * ej * p * p - dj * ei * q * q + 2.0 * c * dd * p * q;
-            let d = pre.rlen - gc;
-            // as `may_interact`: kept where (r − h_c)² rᵀadj(G)r ≤ 2r² det G (NaN: left out)
-            let kept = d * d * adj <= 2.0 * rsq * (alpha * e);
-            if !kept {
-                return None;
-            }
+        if !axial_kept(&pre, gc) {
+            return None;
         }
         let o = self.axial_terms(ki, kj, si, sj, r, gc, wells, &pre)?;
         Some(self.assemble(si, sj, &o).0)
