@@ -302,7 +302,7 @@ impl Clay {
     }
 
     /// The same in closed form for bodies of revolution with axial wells
-    /// (docs/model.md#the-clay-potential, as [Gay-Berne](super::gay_berne::GayBerne)'s): with
+    /// (docs/model.md#orientation-factors, as [Gay-Berne](super::gay_berne::GayBerne)'s): with
     /// G = αI + δ_i n_in_iᵀ + δ_j n_jn_jᵀ (α = a_i² + a_j², δ = c² − a²), c = n_i·n_j,
     /// E = (α + δ_i)(α + δ_j) − δ_iδ_j c², p = n_i·r, q = n_j·r: det G = αE and
     /// κ = G⁻¹r = (r − λ_in_i − λ_jn_j)/α, λ_i = δ_i((α + δ_j)p − cδ_jq)/E,
