@@ -328,22 +328,18 @@ impl Clay {
         let (ni, nj) = (si.n, sj.n);
         let rinv = 1.0 / rlen;
         let rhat = r * rinv;
-        // (M⁻¹v, 1/E) for M = αI + d_i n_in_iᵀ + d_j n_jn_jᵀ
-        let solve = |alpha: f64, inv_alpha: f64, d_i: f64, d_j: f64, v: DVec3| -> (DVec3, f64) {
-            let (ei, ej, dd) = (alpha + d_i, alpha + d_j, d_i * d_j);
-            let ie = 1.0 / (ei * ej - dd * c * c);
-            let (p, q) = (ni.dot(v), nj.dot(v));
+        // (M⁻¹r, 1/E) for M = αI + d_i n_in_iᵀ + d_j n_jn_jᵀ with E = (α + d_i)(α + d_j) − d_id_jc²,
+        // from the screen's p = n_i·r, q = n_j·r
+        let solve = |alpha: f64, inv_alpha: f64, d_i: f64, d_j: f64, e: f64| -> (DVec3, f64) {
+            let (ei, ej) = (alpha + d_i, alpha + d_j);
+            let ie = 1.0 / e;
             let li = d_i * (ej * p - c * d_j * q) * ie;
             let lj = d_j * (ei * q - c * d_i * p) * ie;
-            ((v - li * ni - lj * nj) * inv_alpha, ie)
+            ((r - li * ni - lj * nj) * inv_alpha, ie)
         };
-        // κ = G⁻¹r with the screen's p, q and E
+        // κ = G⁻¹r with the screen's E
         let inv_alpha = self.inv_alpha[ki as usize * self.ntypes + kj as usize];
-        let (ei, ej) = (alpha + di, alpha + dj);
-        let inv_e = 1.0 / e;
-        let li = di * (ej * p - c * dj * q) * inv_e;
-        let lj = dj * (ei * q - c * di * p) * inv_e;
-        let kappa = (r - li * ni - lj * nj) * inv_alpha;
+        let (kappa, inv_e) = solve(alpha, inv_alpha, di, dj, e);
         let sigma12 = 1.0 / (0.5 * kappa.dot(rhat) * rinv).sqrt();
         let h = rlen - sigma12;
         if h > gap_cut {
@@ -362,7 +358,8 @@ impl Clay {
         let (chi, dchi_dr, dchi_i, dchi_j) = if gamma == 0.0 {
             (self.chi(2.0 / (2.0 * w_a), rsq).0, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO)
         } else {
-            let (iota, _) = solve(2.0 * w_a, 0.5 / w_a, gamma, gamma, r);
+            let (b, b_dd) = (2.0 * w_a + gamma, gamma * gamma);
+            let (iota, _) = solve(2.0 * w_a, 0.5 / w_a, gamma, gamma, b * b - b_dd * c * c);
             let (chi, dchi_pref) = self.chi(2.0 * iota.dot(rhat) * rinv, rsq);
             let g = dchi_pref * gamma;
             (chi, dchi_pref * (iota - iota.dot(rhat) * rhat), (g * ni.dot(iota)) * iota.cross(ni), (g * nj.dot(iota)) * iota.cross(nj))
