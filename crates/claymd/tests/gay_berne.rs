@@ -303,7 +303,7 @@ fn pair_stiffness_is_the_serial_sum_on_any_number_of_threads() {
             let r = sys.domain.minimum_image(p.x[j] - p.x[i]);
             let Some(t) = gb.pair(0, 0, &sites[i], &sites[j], r) else { continue };
             interacting += 1;
-            let nu = t.contact.map_or(r.normalize(), |c| c.gap_normal);
+            let nu = t.contact.map_or(r.normalize(), |c| c.gap_normal());
             let f = |s: f64| gb.pair(0, 0, &sites[i], &sites[j], r + s * 1e-6 * nu).map_or(DVec3::ZERO, |t| t.force_i);
             let kij = nu.dot(f(1.0) - f(-1.0)) / 2e-6;
             if kij > 0.0 {

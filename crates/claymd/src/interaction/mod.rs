@@ -45,9 +45,10 @@ pub struct Contact {
     pub h: f64,
     /// unit centre line r̂ (from i to j)
     pub normal: DVec3,
-    /// unit gradient of the gap ∂h/∂r / |∂h/∂r| (from i to j; the exact contact normal ν
-    /// with the exact gap)
-    pub gap_normal: DVec3,
+    /// gradient of the gap ∂h/∂r (from i to j; along the exact contact normal ν with the
+    /// exact gap), not normalised: [`Contact::gap_normal`] is its unit vector, computed only
+    /// where it is used (the friction normal `gap-gradient`, the stiffness probe)
+    pub gap_gradient: DVec3,
     /// x_a − x_i
     pub arm_a: DVec3,
     /// x_b − x_j
@@ -56,6 +57,15 @@ pub struct Contact {
     pub arm_c_i: DVec3,
     /// x_c − x_j = −G_j κ
     pub arm_c_j: DVec3,
+}
+
+impl Contact {
+    /// The unit gradient of the gap ∂h/∂r / |∂h/∂r| (the exact contact normal ν with the
+    /// exact gap).
+    #[inline(always)]
+    pub fn gap_normal(&self) -> DVec3 {
+        self.gap_gradient.normalize()
+    }
 }
 
 /// A pair potential between rigid bodies.
@@ -212,7 +222,7 @@ fn apply_friction(
         *hist = Spring { xi: DVec3::ZERO, active: true };
     }
     let n = match fs.friction.normal {
-        friction::FrictionNormal::GapGradient => c.gap_normal,
+        friction::FrictionNormal::GapGradient => c.gap_normal(),
         friction::FrictionNormal::CentreLine => c.normal,
     };
     let ((vi, wi), (vj, wj)) = (fs.kinematics[i], fs.kinematics[j]);
@@ -437,7 +447,7 @@ pub fn pair_stiffness<I: PairInteraction>(
         let (i, j) = (nl.first[k] as usize, nl.partner[k] as usize);
         let r = sys.domain.minimum_image(p.x[j] - p.x[i]);
         let Some(t) = inter.pair(p.kind[i], p.kind[j], &sites[i], &sites[j], r) else { return };
-        let nu = t.contact.map_or(r.normalize(), |c| c.gap_normal);
+        let nu = t.contact.map_or(r.normalize(), |c| c.gap_normal());
         let f = |s: f64| inter.pair(p.kind[i], p.kind[j], &sites[i], &sites[j], r + s * DELTA * nu).map_or(DVec3::ZERO, |t| t.force_i);
         *kij = nu.dot(f(1.0) - f(-1.0)) / (2.0 * DELTA);
     });

@@ -460,7 +460,7 @@ impl Clay {
             t
         };
         let assoc = if h <= self.p.h_assoc { [wi * wj, wi * fj + fi * wj, fi * fj] } else { [0.0; 3] };
-        let contact = Some(super::Contact { h, normal: rhat, gap_normal: dh_dr.normalize(), arm_a, arm_b, arm_c_i: gik, arm_c_j: -gjk });
+        let contact = Some(super::Contact { h, normal: rhat, gap_gradient: dh_dr, arm_a, arm_b, arm_c_i: gik, arm_c_j: -gjk });
         let terms = PairTerms {
             energy: u * ec,
             force_i,
@@ -731,7 +731,7 @@ mod tests {
                     (ca.h - cg.h).abs() <= 1e-12 && (ai.eta - gi.eta).abs() <= 1e-12 * gi.eta && (ai.chi - gi.chi).abs() <= 1e-12 * gi.chi
                 );
                 for (x, y) in [
-                    (ca.gap_normal, cg.gap_normal),
+                    (ca.gap_normal(), cg.gap_normal()),
                     (ca.arm_a, cg.arm_a),
                     (ca.arm_b, cg.arm_b),
                     (ca.arm_c_i, cg.arm_c_i),
