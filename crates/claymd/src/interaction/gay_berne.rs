@@ -51,6 +51,24 @@ pub struct GayBerne {
     /// when every type is a body of revolution about body z in shape and wells (a = b,
     /// ε_a = ε_b), for the closed-form kernel; `None` otherwise
     axial: Option<Vec<[f64; 4]>>,
+    /// per type pair (row-major), what the closed form needs, when `axial` is set
+    axial_pairs: Vec<AxialPair>,
+}
+
+/// Constants of one type pair for the closed form of bodies of revolution: its (ε, σ), α and
+/// 1/α of G and B, the η prefactor 2 s_i s_j, and δ, γ of both types (see
+/// [`GayBerne::evaluate`]). 1/α is the same quotient the kernel would form, so the results
+/// are bitwise those of computing it per pair.
+#[derive(Clone, Copy, Debug)]
+struct AxialPair {
+    coeff: GbPairCoeff,
+    alpha_g: f64,
+    inv_alpha_g: f64,
+    alpha_b: f64,
+    inv_alpha_b: f64,
+    eta_pref: f64,
+    delta: [f64; 2],
+    gamma: [f64; 2],
 }
 
 /// Rotated shape and well matrices of one particle: G_k = A_kᵀS_k²A_k, B_k = A_kᵀE_kA_k.
@@ -95,7 +113,7 @@ impl GayBerne {
         assert_eq!(coeff.len(), ntypes * ntypes, "full symmetric coefficient table");
         let well: Vec<DVec3> =
             types.iter().map(|t| DVec3::new(t.wells.x.powf(-1.0 / mu), t.wells.y.powf(-1.0 / mu), t.wells.z.powf(-1.0 / mu))).collect();
-        let axial = types.iter().zip(&well).all(|(t, w)| t.radii.x == t.radii.y && w.x == w.y).then(|| {
+        let axial: Option<Vec<[f64; 4]>> = types.iter().zip(&well).all(|(t, w)| t.radii.x == t.radii.y && w.x == w.y).then(|| {
             types
                 .iter()
                 .zip(&well)
@@ -105,6 +123,28 @@ impl GayBerne {
                 })
                 .collect()
         });
+        let lshape: Vec<f64> =
+            types.iter().map(|t| (t.radii.x * t.radii.y + t.radii.z * t.radii.z) * (t.radii.x * t.radii.y).sqrt()).collect();
+        let axial_pairs = match &axial {
+            Some(ax) => (0..ntypes * ntypes)
+                .map(|m| {
+                    let (ki, kj) = (m / ntypes, m % ntypes);
+                    let (ai, aj) = (ax[ki], ax[kj]);
+                    let (alpha_g, alpha_b) = (ai[0] + aj[0], ai[2] + aj[2]);
+                    AxialPair {
+                        coeff: coeff[m],
+                        alpha_g,
+                        inv_alpha_g: 1.0 / alpha_g,
+                        alpha_b,
+                        inv_alpha_b: 1.0 / alpha_b,
+                        eta_pref: 2.0 * lshape[ki] * lshape[kj],
+                        delta: [ai[1], aj[1]],
+                        gamma: [ai[3], aj[3]],
+                    }
+                })
+                .collect(),
+            None => Vec::new(),
+        };
         GayBerne {
             gamma,
             upsilon,
@@ -114,9 +154,10 @@ impl GayBerne {
             ntypes,
             coeff,
             shape2: types.iter().map(|t| t.radii * t.radii).collect(),
-            lshape: types.iter().map(|t| (t.radii.x * t.radii.y + t.radii.z * t.radii.z) * (t.radii.x * t.radii.y).sqrt()).collect(),
+            lshape,
             well,
             axial,
+            axial_pairs,
         }
     }
 
@@ -158,9 +199,10 @@ impl GayBerne {
     /// revolution (docs/model.md#gay-berne) where it applies, else the general matrices.
     #[inline(always)]
     pub fn evaluate(&self, ki: u32, kj: u32, si: &GbSite, sj: &GbSite, r: DVec3) -> PairTerms {
-        match &self.axial {
-            Some(ax) => self.evaluate_axial(ki, kj, ax[ki as usize], ax[kj as usize], si, sj, r),
-            None => self.evaluate_general(ki, kj, si, sj, r),
+        if self.axial.is_some() {
+            self.evaluate_axial(ki, kj, si.n, sj.n, r)
+        } else {
+            self.evaluate_general(ki, kj, si, sj, r)
         }
     }
 
@@ -172,28 +214,27 @@ impl GayBerne {
     /// κ × G_kκ = δ_k(n_k·κ) κ × n_k, ι × B_kι = γ_k(n_k·ι) ι × n_k and the η torque's
     /// ax(G_kG⁻¹ − G⁻¹G_k) = ±δ_iδ_j c (n_i × n_j)/E (+ for i, − for j). Equal to
     /// [`GayBerne::evaluate_general`] to round-off (tested).
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn evaluate_axial(&self, ki: u32, kj: u32, ai: [f64; 4], aj: [f64; 4], si: &GbSite, sj: &GbSite, r: DVec3) -> PairTerms {
-        let c = self.coeff[ki as usize * self.ntypes + kj as usize];
-        let (ni, nj) = (si.n, sj.n);
+    fn evaluate_axial(&self, ki: u32, kj: u32, ni: DVec3, nj: DVec3, r: DVec3) -> PairTerms {
+        let tp = &self.axial_pairs[ki as usize * self.ntypes + kj as usize];
+        let c = tp.coeff;
+        let ([di, dj], [gi, gj]) = (tp.delta, tp.gamma);
         let rsq = r.length_squared();
         let rl = rsq.sqrt();
         let rinv = 1.0 / rl;
         let rhat = r * rinv;
         let cij = ni.dot(nj);
         // (M⁻¹v, 1/det M) for M = αI + d_i n_in_iᵀ + d_j n_jn_jᵀ
-        let solve = |alpha: f64, di: f64, dj: f64, v: DVec3| -> (DVec3, f64) {
+        let solve = |alpha: f64, ia: f64, di: f64, dj: f64, v: DVec3| -> (DVec3, f64) {
             let (ei, ej, dd) = (alpha + di, alpha + dj, di * dj);
             let e = ei * ej - dd * cij * cij;
             let (p, q) = (ni.dot(v), nj.dot(v));
             let ie = 1.0 / e;
-            let ia = 1.0 / alpha;
             let li = di * (ej * p - cij * dj * q) * ie;
             let lj = dj * (ei * q - cij * di * p) * ie;
             ((v - li * ni - lj * nj) * ia, ie * ia)
         };
-        let (kappa, inv_det_g) = solve(ai[0] + aj[0], ai[1], aj[1], r);
+        let (kappa, inv_det_g) = solve(tp.alpha_g, tp.inv_alpha_g, di, dj, r);
         let sigma12 = 1.0 / (0.5 * kappa.dot(rhat) * rinv).sqrt();
         let h = rl - sigma12;
 
@@ -201,11 +242,11 @@ impl GayBerne {
         let (u_r, minus_dur_dh) = self.radial(c, h);
 
         // η (no r dependence)
-        let eta_base = 2.0 * self.lshape[ki as usize] * self.lshape[kj as usize] * inv_det_g;
+        let eta_base = tp.eta_pref * inv_det_g;
         let eta = self.eta(eta_base);
 
         // χ
-        let (iota, _) = solve(ai[2] + aj[2], ai[3], aj[3], r);
+        let (iota, _) = solve(tp.alpha_b, tp.inv_alpha_b, gi, gj, r);
         let chi_base = 2.0 * iota.dot(rhat) * rinv;
         let rinv2 = rinv * rinv;
         let (chi, dchi) = self.chi(chi_base);
@@ -218,11 +259,8 @@ impl GayBerne {
         let force_i = -ec * minus_dur_dh * dh_dr + eta * u_r * dchi_dr;
 
         // the η torque's axial vectors ±δ_iδ_j c (n_i × n_j)/E (1/E = α/det G), scaled by υη
-        let deta = if self.upsilon == 0.0 {
-            DVec3::ZERO
-        } else {
-            (self.upsilon * eta * ai[1] * aj[1] * cij * (ai[0] + aj[0]) * inv_det_g) * ni.cross(nj)
-        };
+        let deta =
+            if self.upsilon == 0.0 { DVec3::ZERO } else { (self.upsilon * eta * di * dj * cij * tp.alpha_g * inv_det_g) * ni.cross(nj) };
         let torque = |n: DVec3, delta: f64, gamma: f64, deta: DVec3| -> DVec3 {
             let dh = (hs * delta * n.dot(kappa)) * kappa.cross(n);
             let dchi = (dchi_pref * gamma * n.dot(iota)) * iota.cross(n);
@@ -231,8 +269,8 @@ impl GayBerne {
         PairTerms {
             energy: u_r * ec,
             force_i,
-            torque_i: torque(ni, ai[1], ai[3], deta),
-            torque_j: torque(nj, aj[1], aj[3], -deta),
+            torque_i: torque(ni, di, gi, deta),
+            torque_j: torque(nj, dj, gj, -deta),
             assoc: [0.0; 3],
             contact: None,
         }
@@ -311,12 +349,49 @@ impl PairInteraction for GayBerne {
         self.full_site(kind, q)
     }
 
-    #[inline]
+    #[inline(always)]
     fn pair(&self, ki: u32, kj: u32, si: &GbSite, sj: &GbSite, r: DVec3) -> Option<PairTerms> {
         if r.length_squared() >= self.cutsq {
             return None;
         }
         Some(self.evaluate(ki, kj, si, sj, r))
+    }
+}
+
+impl GayBerne {
+    /// The closed form's view of this table where every type is a body of revolution (see
+    /// [`GayBerne::evaluate`]), else `None`.
+    pub fn axial_view(&self) -> Option<GayBerneAxial<'_>> {
+        self.axial.as_ref().map(|_| GayBerneAxial(self))
+    }
+}
+
+/// The same interaction as [`GayBerne`] for a table of bodies of revolution (from
+/// [`GayBerne::axial_view`]), with a site of the symmetry axis alone: 24 bytes per particle
+/// instead of [`GbSite`]'s 120, so the partners' sites a pair loop reads stay in cache. Its
+/// pairs are bitwise those of [`GayBerne`] (tested).
+#[derive(Clone, Copy, Debug)]
+pub struct GayBerneAxial<'a>(&'a GayBerne);
+
+impl PairInteraction for GayBerneAxial<'_> {
+    /// the body z axis n in the lab frame
+    type Site = DVec3;
+
+    fn cutoff(&self) -> f64 {
+        self.0.cutoff
+    }
+
+    #[inline]
+    fn site(&self, _kind: u32, q: Quat) -> DVec3 {
+        q.to_mat().z_axis
+    }
+
+    #[inline(always)]
+    fn pair(&self, ki: u32, kj: u32, ni: &DVec3, nj: &DVec3, r: DVec3) -> Option<PairTerms> {
+        if r.length_squared() >= self.0.cutsq {
+            return None;
+        }
+        Some(self.0.evaluate_axial(ki, kj, *ni, *nj, r))
     }
 }
 
@@ -376,9 +451,24 @@ mod tests {
             }
         }
         assert!(compared > 4000, "{compared} pairs compared");
+        // the compact-site view the force loop uses gives the same pairs, bit for bit, and
+        // the same cut-off
+        let gb = GayBerne::new(1.0, 1.0, 1.0, 2.5, &types, coeff.clone()).unwrap();
+        let ax = gb.axial_view().expect("bodies of revolution");
+        let mut evaluated = 0;
+        for _ in 0..2000 {
+            let (ki, kj) = (rng.gen_range(0..2u32), rng.gen_range(0..2u32));
+            let (qi, qj) = (q(&mut rng), q(&mut rng));
+            let r = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
+                * (0.3 + 2.6 * rng.gen::<f64>());
+            let a = ax.pair(ki, kj, &ax.site(ki, qi), &ax.site(kj, qj), r);
+            assert_eq!(a, gb.pair(ki, kj, &gb.site(ki, qi), &gb.site(kj, qj), r));
+            evaluated += usize::from(a.is_some());
+        }
+        assert!(evaluated > 1000 && evaluated < 2000, "{evaluated} of 2000 inside the cut-off");
         // a biaxial type (or unequal in-plane wells) keeps the general matrices
         let tri = [GbType { radii: DVec3::new(1.0, 0.6, 0.1), wells: DVec3::new(0.2, 0.2, 1.0) }];
-        assert!(GayBerne::new(1.0, 1.0, 1.0, 2.5, &tri, vec![coeff[0]]).unwrap().axial.is_none());
+        assert!(GayBerne::new(1.0, 1.0, 1.0, 2.5, &tri, vec![coeff[0]]).unwrap().axial_view().is_none());
         let wells = [GbType { radii: DVec3::new(1.0, 1.0, 0.1), wells: DVec3::new(0.2, 0.3, 1.0) }];
         assert!(GayBerne::new(1.0, 1.0, 1.0, 2.5, &wells, vec![coeff[0]]).unwrap().axial.is_none());
     }

@@ -4,6 +4,7 @@
 use super::clay::{Clay, ClaySite, DomainPair};
 use super::gay_berne::{GayBerne, GbSite};
 use super::{compute_forces, friction::FrictionStep, ForcePhases, ForceWork, PairSums};
+use crate::math::DVec3;
 use crate::neighbor::NeighborList;
 use crate::system::{ContactHistory, Species, System};
 
@@ -16,6 +17,8 @@ pub enum Model {
         pot: GayBerne,
         /// force-loop buffers
         work: ForceWork<GbSite>,
+        /// force-loop buffers of the closed form's compact sites (bodies of revolution)
+        axial_work: Box<ForceWork<DVec3>>,
     },
     /// the three-domain clay potential
     Clay {
@@ -29,7 +32,7 @@ pub enum Model {
 impl Model {
     /// The Gay-Berne interaction.
     pub fn gay_berne(pot: GayBerne) -> Model {
-        Model::GayBerne { pot, work: ForceWork::default() }
+        Model::GayBerne { pot, work: ForceWork::default(), axial_work: Box::default() }
     }
 
     /// The clay interaction.
@@ -75,7 +78,13 @@ impl Model {
     /// The force loop's phase timer: `Some` (from zero) to start profiling, `None` to stop.
     pub fn force_phases_mut(&mut self) -> &mut Option<ForcePhases> {
         match self {
-            Model::GayBerne { work, .. } => &mut work.phases,
+            Model::GayBerne { pot, work, axial_work } => {
+                if pot.axial_view().is_some() {
+                    &mut axial_work.phases
+                } else {
+                    &mut work.phases
+                }
+            }
             Model::Clay { work, .. } => &mut work.phases,
         }
     }
@@ -83,7 +92,10 @@ impl Model {
     /// Per-particle stiffness bounds K_k (see [`super::pair_stiffness`]) into `out`.
     pub fn stiffness(&mut self, sys: &System, nl: &NeighborList, out: &mut Vec<f64>) {
         match self {
-            Model::GayBerne { pot, work } => super::pair_stiffness(pot, sys, nl, &mut work.sites, &mut work.pair_k, out),
+            Model::GayBerne { pot, work, axial_work } => match pot.axial_view() {
+                Some(ax) => super::pair_stiffness(&ax, sys, nl, &mut axial_work.sites, &mut axial_work.pair_k, out),
+                None => super::pair_stiffness(pot, sys, nl, &mut work.sites, &mut work.pair_k, out),
+            },
             Model::Clay { pot, work } => super::pair_stiffness(&**pot, sys, nl, &mut work.sites, &mut work.pair_k, out),
         }
     }
@@ -91,7 +103,10 @@ impl Model {
     /// Pair forces and torques into the system, with friction (and its contact history) when given.
     pub fn compute(&mut self, sys: &mut System, nl: &NeighborList, friction: Option<(&FrictionStep<'_>, &mut ContactHistory)>) -> PairSums {
         match self {
-            Model::GayBerne { pot, work } => compute_forces(pot, sys, nl, work, friction),
+            Model::GayBerne { pot, work, axial_work } => match pot.axial_view() {
+                Some(ax) => compute_forces(&ax, sys, nl, axial_work, friction),
+                None => compute_forces(pot, sys, nl, work, friction),
+            },
             Model::Clay { pot, work } => compute_forces(&**pot, sys, nl, work, friction),
         }
     }
