@@ -270,6 +270,158 @@ pub fn random_orientation<R: Rng>(rng: &mut R) -> Quat {
     Quat::new(a * (tau * u2).sin(), a * (tau * u2).cos(), b * (tau * u3).sin(), b * (tau * u3).cos())
 }
 
+/// f64 arithmetic over one value or several lanes at once, so that one kernel source serves a
+/// single pair and a batch of pairs. Every operation is the IEEE operation of each lane (no
+/// fused multiply–add, no approximation), so a lane of a batch is bitwise the scalar result.
+pub trait Real:
+    Copy + std::ops::Add<Output = Self> + std::ops::Sub<Output = Self> + std::ops::Mul<Output = Self> + std::ops::Div<Output = Self>
+{
+    /// every lane x
+    fn splat(x: f64) -> Self;
+    /// square root, lane by lane
+    fn sqrt(self) -> Self;
+    /// −x (the sign flipped, as the unary minus of f64)
+    fn neg(self) -> Self;
+    /// x^e with the library's `powf`, lane by lane
+    fn powf(self, e: f64) -> Self;
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn splat(x: f64) -> f64 {
+        x
+    }
+    #[inline(always)]
+    fn sqrt(self) -> f64 {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn neg(self) -> f64 {
+        -self
+    }
+    #[inline(always)]
+    fn powf(self, e: f64) -> f64 {
+        f64::powf(self, e)
+    }
+}
+
+/// Four f64 lanes (the `wide` crate: SSE2 pairs on baseline x86-64, AVX where enabled).
+pub type F64x4 = wide::f64x4;
+
+impl Real for F64x4 {
+    #[inline(always)]
+    fn splat(x: f64) -> F64x4 {
+        wide::f64x4::splat(x)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> F64x4 {
+        wide::f64x4::sqrt(self)
+    }
+    #[inline(always)]
+    fn neg(self) -> F64x4 {
+        self ^ wide::f64x4::splat(-0.0)
+    }
+    #[inline(always)]
+    fn powf(self, e: f64) -> F64x4 {
+        wide::f64x4::new(self.to_array().map(|x| x.powf(e)))
+    }
+}
+
+/// A 3-vector over [`Real`] lanes, with glam's `DVec3` operations in glam's order of
+/// operations (so that `V3<f64>` gives `DVec3`'s bits).
+#[derive(Clone, Copy, Debug)]
+pub struct V3<T> {
+    /// x component
+    pub x: T,
+    /// y component
+    pub y: T,
+    /// z component
+    pub z: T,
+}
+
+impl<T: Real> V3<T> {
+    /// (x, y, z)
+    #[inline(always)]
+    pub fn new(x: T, y: T, z: T) -> Self {
+        V3 { x, y, z }
+    }
+    /// (x·x') + (y·y') + (z·z')
+    #[inline(always)]
+    pub fn dot(self, o: Self) -> T {
+        (self.x * o.x) + (self.y * o.y) + (self.z * o.z)
+    }
+    /// self × o
+    #[inline(always)]
+    pub fn cross(self, o: Self) -> Self {
+        V3 { x: self.y * o.z - o.y * self.z, y: self.z * o.x - o.z * self.x, z: self.x * o.y - o.x * self.y }
+    }
+    /// s·self, component by component
+    #[inline(always)]
+    pub fn scale(self, s: T) -> Self {
+        V3 { x: self.x * s, y: self.y * s, z: self.z * s }
+    }
+    /// every lane v
+    #[inline(always)]
+    pub fn splat(v: DVec3) -> Self {
+        V3 { x: T::splat(v.x), y: T::splat(v.y), z: T::splat(v.z) }
+    }
+}
+
+impl<T: Real> std::ops::Add for V3<T> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        V3 { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
+    }
+}
+
+impl<T: Real> std::ops::Neg for V3<T> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        V3 { x: Real::neg(self.x), y: Real::neg(self.y), z: Real::neg(self.z) }
+    }
+}
+
+impl<T: Real> std::ops::Sub for V3<T> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        V3 { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
+    }
+}
+
+impl From<DVec3> for V3<f64> {
+    #[inline(always)]
+    fn from(v: DVec3) -> Self {
+        V3 { x: v.x, y: v.y, z: v.z }
+    }
+}
+
+impl From<V3<f64>> for DVec3 {
+    #[inline(always)]
+    fn from(v: V3<f64>) -> Self {
+        DVec3::new(v.x, v.y, v.z)
+    }
+}
+
+impl V3<F64x4> {
+    /// Four vectors in lanes.
+    #[inline(always)]
+    pub fn gather(v: [DVec3; 4]) -> Self {
+        V3 {
+            x: F64x4::new([v[0].x, v[1].x, v[2].x, v[3].x]),
+            y: F64x4::new([v[0].y, v[1].y, v[2].y, v[3].y]),
+            z: F64x4::new([v[0].z, v[1].z, v[2].z, v[3].z]),
+        }
+    }
+    /// The vector of lane l.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> DVec3 {
+        DVec3::new(self.x.as_array_ref()[l], self.y.as_array_ref()[l], self.z.as_array_ref()[l])
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,9 +12,9 @@
 //! (LAMMPS default `pair_modify shift no`).
 
 use super::geometry::BpGeometry;
-use super::{PairInteraction, PairTerms};
+use super::{PairInteraction, PairTerms, LANES};
 use crate::error::{Error, Result};
-use crate::math::{DVec3, Quat, Sym3};
+use crate::math::{DVec3, F64x4, Quat, Real, Sym3, V3};
 
 /// Per-type-pair coefficients, as `pair_coeff I J ε σ` (cut-off from the pair style).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -69,6 +69,69 @@ struct AxialPair {
     eta_pref: f64,
     delta: [f64; 2],
     gamma: [f64; 2],
+}
+
+/// [`AxialPair`] over lanes (one type pair per lane).
+#[derive(Clone, Copy)]
+struct AxialLanes<T> {
+    epsilon: T,
+    sigma: T,
+    alpha_g: T,
+    inv_alpha_g: T,
+    alpha_b: T,
+    inv_alpha_b: T,
+    eta_pref: T,
+    di: T,
+    dj: T,
+    gi: T,
+    gj: T,
+}
+
+impl AxialLanes<f64> {
+    #[inline(always)]
+    fn of(t: &AxialPair) -> Self {
+        AxialLanes {
+            epsilon: t.coeff.epsilon,
+            sigma: t.coeff.sigma,
+            alpha_g: t.alpha_g,
+            inv_alpha_g: t.inv_alpha_g,
+            alpha_b: t.alpha_b,
+            inv_alpha_b: t.inv_alpha_b,
+            eta_pref: t.eta_pref,
+            di: t.delta[0],
+            dj: t.delta[1],
+            gi: t.gamma[0],
+            gj: t.gamma[1],
+        }
+    }
+}
+
+impl AxialLanes<F64x4> {
+    #[inline(always)]
+    fn of(t: [&AxialPair; 4]) -> Self {
+        let g = |f: &dyn Fn(&AxialPair) -> f64| F64x4::new([f(t[0]), f(t[1]), f(t[2]), f(t[3])]);
+        AxialLanes {
+            epsilon: g(&|t| t.coeff.epsilon),
+            sigma: g(&|t| t.coeff.sigma),
+            alpha_g: g(&|t| t.alpha_g),
+            inv_alpha_g: g(&|t| t.inv_alpha_g),
+            alpha_b: g(&|t| t.alpha_b),
+            inv_alpha_b: g(&|t| t.inv_alpha_b),
+            eta_pref: g(&|t| t.eta_pref),
+            di: g(&|t| t.delta[0]),
+            dj: g(&|t| t.delta[1]),
+            gi: g(&|t| t.gamma[0]),
+            gj: g(&|t| t.gamma[1]),
+        }
+    }
+}
+
+/// What the closed form returns per lane: U, F_i, τ_i, τ_j.
+struct AxialOut<T> {
+    energy: T,
+    force_i: V3<T>,
+    torque_i: V3<T>,
+    torque_j: V3<T>,
 }
 
 /// Rotated shape and well matrices of one particle: G_k = A_kᵀS_k²A_k, B_k = A_kᵀE_kA_k.
@@ -216,64 +279,91 @@ impl GayBerne {
     /// [`GayBerne::evaluate_general`] to round-off (tested).
     #[inline(always)]
     fn evaluate_axial(&self, ki: u32, kj: u32, ni: DVec3, nj: DVec3, r: DVec3) -> PairTerms {
-        let tp = &self.axial_pairs[ki as usize * self.ntypes + kj as usize];
-        let c = tp.coeff;
-        let ([di, dj], [gi, gj]) = (tp.delta, tp.gamma);
-        let rsq = r.length_squared();
-        let rl = rsq.sqrt();
-        let rinv = 1.0 / rl;
-        let rhat = r * rinv;
-        let cij = ni.dot(nj);
-        // (M⁻¹v, 1/det M) for M = αI + d_i n_in_iᵀ + d_j n_jn_jᵀ
-        let solve = |alpha: f64, ia: f64, di: f64, dj: f64, v: DVec3| -> (DVec3, f64) {
-            let (ei, ej, dd) = (alpha + di, alpha + dj, di * dj);
-            let e = ei * ej - dd * cij * cij;
-            let (p, q) = (ni.dot(v), nj.dot(v));
-            let ie = 1.0 / e;
-            let li = di * (ej * p - cij * dj * q) * ie;
-            let lj = dj * (ei * q - cij * di * p) * ie;
-            ((v - li * ni - lj * nj) * ia, ie * ia)
-        };
-        let (kappa, inv_det_g) = solve(tp.alpha_g, tp.inv_alpha_g, di, dj, r);
-        let sigma12 = 1.0 / (0.5 * kappa.dot(rhat) * rinv).sqrt();
-        let h = rl - sigma12;
-
-        // radial part
-        let (u_r, minus_dur_dh) = self.radial(c, h);
-
-        // η (no r dependence)
-        let eta_base = tp.eta_pref * inv_det_g;
-        let eta = self.eta(eta_base);
-
-        // χ
-        let (iota, _) = solve(tp.alpha_b, tp.inv_alpha_b, gi, gj, r);
-        let chi_base = 2.0 * iota.dot(rhat) * rinv;
-        let rinv2 = rinv * rinv;
-        let (chi, dchi) = self.chi(chi_base);
-        let dchi_pref = dchi * rinv2;
-
-        let hs = sigma12 * sigma12 * sigma12 * 0.5 * rinv2;
-        let dh_dr = rhat + hs * (kappa - kappa.dot(rhat) * rhat);
-        let dchi_dr = dchi_pref * (iota - iota.dot(rhat) * rhat);
-        let ec = eta * chi;
-        let force_i = -ec * minus_dur_dh * dh_dr + eta * u_r * dchi_dr;
-
-        // the η torque's axial vectors ±δ_iδ_j c (n_i × n_j)/E (1/E = α/det G), scaled by υη
-        let deta =
-            if self.upsilon == 0.0 { DVec3::ZERO } else { (self.upsilon * eta * di * dj * cij * tp.alpha_g * inv_det_g) * ni.cross(nj) };
-        let torque = |n: DVec3, delta: f64, gamma: f64, deta: DVec3| -> DVec3 {
-            let dh = (hs * delta * n.dot(kappa)) * kappa.cross(n);
-            let dchi = (dchi_pref * gamma * n.dot(iota)) * iota.cross(n);
-            ec * minus_dur_dh * dh - u_r * eta * dchi - u_r * chi * deta
-        };
+        let tp = AxialLanes::<f64>::of(&self.axial_pairs[ki as usize * self.ntypes + kj as usize]);
+        let o = self.axial_kernel(&tp, ni.into(), nj.into(), r.into());
         PairTerms {
-            energy: u_r * ec,
-            force_i,
-            torque_i: torque(ni, di, gi, deta),
-            torque_j: torque(nj, dj, gj, -deta),
+            energy: o.energy,
+            force_i: o.force_i.into(),
+            torque_i: o.torque_i.into(),
+            torque_j: o.torque_j.into(),
             assoc: [0.0; 3],
             contact: None,
         }
+    }
+
+    /// The closed form over lanes: one pair (`T = f64`) or a batch of pairs, each lane the
+    /// scalar result bit for bit (every lane takes the same operations in the same order).
+    #[inline(always)]
+    fn axial_kernel<T: Real>(&self, tp: &AxialLanes<T>, ni: V3<T>, nj: V3<T>, r: V3<T>) -> AxialOut<T> {
+        let one = T::splat(1.0);
+        let rsq = r.dot(r);
+        let rl = rsq.sqrt();
+        let rinv = one / rl;
+        let rhat = r.scale(rinv);
+        let cij = ni.dot(nj);
+        // (M⁻¹v, 1/det M) for M = αI + d_i n_in_iᵀ + d_j n_jn_jᵀ
+        let solve = |alpha: T, ia: T, di: T, dj: T, v: V3<T>| -> (V3<T>, T) {
+            let (ei, ej, dd) = (alpha + di, alpha + dj, di * dj);
+            let e = ei * ej - dd * cij * cij;
+            let (p, q) = (ni.dot(v), nj.dot(v));
+            let ie = one / e;
+            let li = di * (ej * p - cij * dj * q) * ie;
+            let lj = dj * (ei * q - cij * di * p) * ie;
+            ((v - ni.scale(li) - nj.scale(lj)).scale(ia), ie * ia)
+        };
+        let (kappa, inv_det_g) = solve(tp.alpha_g, tp.inv_alpha_g, tp.di, tp.dj, r);
+        let sigma12 = one / (T::splat(0.5) * kappa.dot(rhat) * rinv).sqrt();
+        let h = rl - sigma12;
+
+        // radial part: U_r = 4ε(ϱ¹² − ϱ⁶), −dU_r/dh = 24ε(2ϱ¹² − ϱ⁶)ϱ/σ, ϱ = σ/(h + γσ)
+        let varrho = tp.sigma / (h + T::splat(self.gamma) * tp.sigma);
+        let v3 = varrho * varrho * varrho;
+        let v6 = v3 * v3;
+        let v12 = v6 * v6;
+        let u_r = T::splat(4.0) * tp.epsilon * (v12 - v6);
+        let minus_dur_dh = T::splat(24.0) * tp.epsilon * (T::splat(2.0) * v12 - v6) * varrho / tp.sigma;
+
+        // η (no r dependence)
+        let eta_base = tp.eta_pref * inv_det_g;
+        let eta = if self.upsilon == 0.0 {
+            one
+        } else if self.upsilon == 1.0 {
+            eta_base.sqrt()
+        } else if self.upsilon == 2.0 {
+            eta_base
+        } else {
+            eta_base.powf(0.5 * self.upsilon)
+        };
+
+        // χ
+        let (iota, _) = solve(tp.alpha_b, tp.inv_alpha_b, tp.gi, tp.gj, r);
+        let chi_base = T::splat(2.0) * iota.dot(rhat) * rinv;
+        let rinv2 = rinv * rinv;
+        let (chi, dchi) = if self.mu == 1.0 {
+            (chi_base, T::splat(4.0))
+        } else {
+            (chi_base.powf(self.mu), T::splat(4.0 * self.mu) * chi_base.powf(self.mu - 1.0))
+        };
+        let dchi_pref = dchi * rinv2;
+
+        let hs = sigma12 * sigma12 * sigma12 * T::splat(0.5) * rinv2;
+        let dh_dr = rhat + (kappa - rhat.scale(kappa.dot(rhat))).scale(hs);
+        let dchi_dr = (iota - rhat.scale(iota.dot(rhat))).scale(dchi_pref);
+        let ec = eta * chi;
+        let force_i = dh_dr.scale(ec.neg() * minus_dur_dh) + dchi_dr.scale(eta * u_r);
+
+        // the η torque's axial vectors ±δ_iδ_j c (n_i × n_j)/E (1/E = α/det G), scaled by υη
+        let deta = if self.upsilon == 0.0 {
+            V3::splat(DVec3::ZERO)
+        } else {
+            ni.cross(nj).scale(T::splat(self.upsilon) * eta * tp.di * tp.dj * cij * tp.alpha_g * inv_det_g)
+        };
+        let torque = |n: V3<T>, delta: T, gamma: T, deta: V3<T>| -> V3<T> {
+            let dh = kappa.cross(n).scale(hs * delta * n.dot(kappa));
+            let dchi = iota.cross(n).scale(dchi_pref * gamma * n.dot(iota));
+            dh.scale(ec * minus_dur_dh) - dchi.scale(u_r * eta) - deta.scale(u_r * chi)
+        };
+        AxialOut { energy: u_r * ec, force_i, torque_i: torque(ni, tp.di, tp.gi, deta), torque_j: torque(nj, tp.dj, tp.gj, -deta) }
     }
 
     /// Full evaluation of one pair with the general shape and well matrices (no cut-off test).
@@ -393,6 +483,38 @@ impl PairInteraction for GayBerneAxial<'_> {
         }
         Some(self.0.evaluate_axial(ki, kj, *ni, *nj, r))
     }
+
+    const LANES: usize = LANES;
+
+    /// Four pairs through the closed form at once, in [`F64x4`] lanes.
+    #[inline(always)]
+    fn pair_lanes(
+        &self,
+        ki: u32,
+        ni: &DVec3,
+        kj: [u32; LANES],
+        nj: [&DVec3; LANES],
+        r: [DVec3; LANES],
+        m: usize,
+    ) -> [Option<PairTerms>; LANES] {
+        let gb = self.0;
+        let tp = AxialLanes::<F64x4>::of(kj.map(|kj| &gb.axial_pairs[ki as usize * gb.ntypes + kj as usize]));
+        let o = gb.axial_kernel(&tp, V3::splat(*ni), V3::gather(nj.map(|n| *n)), V3::gather(r));
+        let mut out = [None; LANES];
+        for l in 0..m {
+            if r[l].length_squared() < gb.cutsq {
+                out[l] = Some(PairTerms {
+                    energy: o.energy.as_array_ref()[l],
+                    force_i: o.force_i.lane(l),
+                    torque_i: o.torque_i.lane(l),
+                    torque_j: o.torque_j.lane(l),
+                    assoc: [0.0; 3],
+                    contact: None,
+                });
+            }
+        }
+        out
+    }
 }
 
 /// Berne–Pechukas gap h = r − σ₁₂ between two ellipsoids (docs/model.md#berne-pechukas-geometry), µm.
@@ -466,6 +588,23 @@ mod tests {
             evaluated += usize::from(a.is_some());
         }
         assert!(evaluated > 1000 && evaluated < 2000, "{evaluated} of 2000 inside the cut-off");
+        // and four pairs in lanes (mixed type pairs, short batches) are the pairs one by one
+        for _ in 0..500 {
+            let ki = rng.gen_range(0..2u32);
+            let ni = ax.site(ki, q(&mut rng));
+            let kj: [u32; LANES] = std::array::from_fn(|_| rng.gen_range(0..2u32));
+            let nj: [DVec3; LANES] = std::array::from_fn(|l| ax.site(kj[l], q(&mut rng)));
+            let r: [DVec3; LANES] = std::array::from_fn(|_| {
+                DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
+                    * (0.3 + 2.6 * rng.gen::<f64>())
+            });
+            let m = rng.gen_range(1..=LANES);
+            let lanes = ax.pair_lanes(ki, &ni, kj, nj.each_ref(), r, m);
+            for l in 0..LANES {
+                let one = if l < m { ax.pair(ki, kj[l], &ni, &nj[l], r[l]) } else { None };
+                assert_eq!(lanes[l], one, "lane {l} of {m}");
+            }
+        }
         // a biaxial type (or unequal in-plane wells) keeps the general matrices
         let tri = [GbType { radii: DVec3::new(1.0, 0.6, 0.1), wells: DVec3::new(0.2, 0.2, 1.0) }];
         assert!(GayBerne::new(1.0, 1.0, 1.0, 2.5, &tri, vec![coeff[0]]).unwrap().axial_view().is_none());

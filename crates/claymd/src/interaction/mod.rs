@@ -97,6 +97,32 @@ pub trait PairInteraction: Sync {
         self.pair(kind_i, kind_j, si, sj, r)
     }
 
+    /// How many listed pairs of one row the force loop hands to
+    /// [`PairInteraction::pair_lanes`] at once: 1 (the default) for pair-by-pair evaluation,
+    /// up to [`LANES`] for a kernel written over lanes.
+    const LANES: usize = 1;
+
+    /// [`PairInteraction::pair_checked`] of the first `m` ≤ [`LANES`] of four pairs (i, j_l)
+    /// with the same first member, r_l = x_{j_l} − x_i; the remaining lanes are to be ignored
+    /// (they repeat a valid pair). Each result must be `pair_checked`'s, bit for bit. The
+    /// default evaluates the pairs one by one.
+    #[inline(always)]
+    fn pair_lanes(
+        &self,
+        ki: u32,
+        si: &Self::Site,
+        kj: [u32; LANES],
+        sj: [&Self::Site; LANES],
+        r: [DVec3; LANES],
+        m: usize,
+    ) -> [Option<PairTerms>; LANES] {
+        let mut out = [None; LANES];
+        for l in 0..m {
+            out[l] = self.pair_checked(ki, kj[l], si, sj[l], r[l], r[l].length_squared());
+        }
+        out
+    }
+
     /// What the force loop calls per listed pair: [`PairInteraction::may_interact`], then
     /// [`PairInteraction::pair_screened`] for a pair that passed. An implementation may fuse
     /// the two (reusing what the test computed); the result must be the same, bit for bit.
@@ -109,6 +135,9 @@ pub trait PairInteraction: Sync {
         }
     }
 }
+
+/// The widest batch of [`PairInteraction::pair_lanes`].
+pub const LANES: usize = 4;
 
 /// Totals of one force evaluation.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -296,11 +325,8 @@ fn first_pass<I: PairInteraction>(
         let mut ti = DVec3::ZERO;
         let row_had_contacts = !rows.is_empty() && rows[i - lo] > 0;
         let mut row_contacts = 0u32;
-        for k in c.nl.start[i] as usize..c.nl.start[i + 1] as usize {
-            let j = c.nl.partner[k] as usize;
-            let r = c.sys.domain.minimum_image(p.x[j] - xi);
-            let (kj, sj) = (p.kind[j], &c.sites[j]);
-            let pair = c.inter.pair_checked(ki, kj, si, sj, r, r.length_squared());
+        // one listed pair's evaluated terms: friction, the slot, the sums (in list order)
+        let mut handle = |k: usize, j: usize, r: DVec3, pair: Option<PairTerms>| {
             // a pair that does not interact can only hold a spring if its row has contacts:
             // rows without any skip the history entirely (no memory traffic per listed pair)
             if let (Some(fs), None, true) = (c.friction, &pair, row_had_contacts) {
@@ -340,6 +366,32 @@ fn first_pass<I: PairInteraction>(
                     }
                 }
                 None => slot_of[k - base] = u32::MAX,
+            }
+        };
+        let row = c.nl.start[i] as usize..c.nl.start[i + 1] as usize;
+        if I::LANES == 1 {
+            for k in row {
+                let j = c.nl.partner[k] as usize;
+                let r = c.sys.domain.minimum_image(p.x[j] - xi);
+                let (kj, sj) = (p.kind[j], &c.sites[j]);
+                handle(k, j, r, c.inter.pair_checked(ki, kj, si, sj, r, r.length_squared()));
+            }
+        } else {
+            // the row in batches of lanes (a short batch repeats its last pair in the rest)
+            let mut k = row.start;
+            while k < row.end {
+                let m = (row.end - k).min(I::LANES);
+                let (mut js, mut rs, mut kjs, mut sjs) = ([0usize; LANES], [DVec3::ZERO; LANES], [0u32; LANES], [si; LANES]);
+                for l in 0..LANES {
+                    let j = c.nl.partner[k + l.min(m - 1)] as usize;
+                    (js[l], kjs[l], sjs[l]) = (j, p.kind[j], &c.sites[j]);
+                    rs[l] = c.sys.domain.minimum_image(p.x[j] - xi);
+                }
+                let res = c.inter.pair_lanes(ki, si, kjs, sjs, rs, m);
+                for l in 0..m {
+                    handle(k + l, js[l], rs[l], res[l]);
+                }
+                k += m;
             }
         }
         own[i - lo] = (fi, ti);
