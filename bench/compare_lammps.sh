@@ -2,11 +2,11 @@
 # Side-by-side throughput of LAMMPS (pair_style gayberne + fix nve/asphere) and claymd on the
 # same Gay-Berne disc samples (N = 1,000 and 10,648), on 1 and 2 cores.
 # Needs `lmp` (Debian's `lammps` package, or PyPI `lammps`) and, for 2 ranks, `mpirun`.
-# Usage: bench/compare_lammps.sh [STEPS]      (run from the repository root)
+# Usage: bench/compare_lammps.sh [STEPS]      (run from the repository root; CLAYMD=PATH for another build)
 set -euo pipefail
 steps=${1:-200}
 root=$(cd "$(dirname "$0")/.." && pwd)
-claymd="$root/target/release/claymd"
+claymd="${CLAYMD:-$root/target/release/claymd}"   # CLAYMD=PATH times another build
 [ -x "$claymd" ] || cargo build --release --manifest-path "$root/Cargo.toml"
 work=$(mktemp -d)
 "$claymd" bench --sizes 10,22 --write-data "$work"

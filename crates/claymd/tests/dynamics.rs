@@ -297,3 +297,26 @@ add_force = [0.5, 0.0, -0.25]
         }
     }
 }
+
+#[test]
+fn a_blow_up_names_its_step_and_the_first_bad_particle() {
+    // two particles thrown across the box in one step (one and two box lengths: each lands on
+    // its own periodic image, so the forces stay finite): the step is the one where it
+    // happened, the particle the first one in the arrays
+    let lc = parity_config(&[]);
+    let mut sim = simulation(&lc);
+    sim.step().unwrap();
+    let n = sim.system().len();
+    let (fast, broken) = (n / 3, 2 * n / 3);
+    let speed = sim.system().domain.len.min_element() / sim.dt();
+    sim.system_mut().particles.v[fast].x = speed;
+    sim.system_mut().particles.v[broken].x = 2.0 * speed;
+    let expected = sim.system().particles.id[fast];
+    match sim.step() {
+        Err(claymd::Error::Unstable { step, particle, what }) => {
+            assert_eq!((step, particle), (2, expected), "{what}");
+            assert!(what.contains("in one step"), "{what}");
+        }
+        other => panic!("expected a blow-up at step 2, got {other:?}"),
+    }
+}
