@@ -284,6 +284,8 @@ pub trait Real:
     fn neg(self) -> Self;
     /// x^e with the library's `powf`, lane by lane
     fn powf(self, e: f64) -> Self;
+    /// x / d, or 0 where d = 0, lane by lane
+    fn div_or_zero(self, d: Self) -> Self;
 }
 
 impl Real for f64 {
@@ -302,6 +304,14 @@ impl Real for f64 {
     #[inline(always)]
     fn powf(self, e: f64) -> f64 {
         f64::powf(self, e)
+    }
+    #[inline(always)]
+    fn div_or_zero(self, d: f64) -> f64 {
+        if d == 0.0 {
+            0.0
+        } else {
+            self / d
+        }
     }
 }
 
@@ -324,6 +334,11 @@ impl Real for F64x4 {
     #[inline(always)]
     fn powf(self, e: f64) -> F64x4 {
         wide::f64x4::new(self.to_array().map(|x| x.powf(e)))
+    }
+    #[inline(always)]
+    fn div_or_zero(self, d: F64x4) -> F64x4 {
+        use wide::CmpEq;
+        d.cmp_eq(wide::f64x4::ZERO).blend(wide::f64x4::ZERO, self / d)
     }
 }
 

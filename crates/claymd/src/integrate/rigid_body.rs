@@ -15,7 +15,7 @@
 //!   splitting error in the free rotation, and it takes two sin/cos instead of NO_SQUISH's
 //!   five. Bodies without two equal moments fall back to NO_SQUISH.
 
-use crate::math::{DVec3, Quat};
+use crate::math::{DVec3, F64x4, Quat, Real, V3};
 use crate::system::{omega_from, System};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -35,6 +35,9 @@ pub enum Rotation {
 
 /// First half of the step: v += Δt/(2m) F; x += Δt v; L += Δt/2 τ; q advanced by Δt.
 pub fn initial_integrate(sys: &mut System, dt: f64, rotation: Rotation) {
+    if rotation == Rotation::Richardson {
+        return initial_integrate_richardson(sys, dt);
+    }
     let species = &sys.species;
     let p = &mut sys.particles;
     p.x.par_iter_mut()
@@ -60,6 +63,44 @@ pub fn initial_integrate(sys: &mut System, dt: f64, rotation: Rotation) {
                     if !symmetric_top(q, *l, s.inertia, dt) {
                         no_squish(q, *l, s.inertia, dt)
                     }
+                }
+            }
+        });
+}
+
+/// [`initial_integrate`] with the Richardson rotation, four particles at a time in lanes
+/// (each bitwise the scalar [`richardson`]).
+fn initial_integrate_richardson(sys: &mut System, dt: f64) {
+    const L: usize = 4;
+    let species = &sys.species;
+    let p = &mut sys.particles;
+    p.x.par_chunks_mut(L)
+        .zip(p.v.par_chunks_mut(L))
+        .zip(p.q.par_chunks_mut(L))
+        .zip(p.angmom.par_chunks_mut(L))
+        .zip(p.f.par_chunks(L).zip(p.torque.par_chunks(L)))
+        .zip(p.kind.par_chunks(L))
+        .with_min_len(crate::PARTICLES_PER_TASK / L)
+        .for_each(|(((((x, v), q), l), (f, t)), kind)| {
+            let m = x.len();
+            for a in 0..m {
+                let s = &species[kind[a] as usize];
+                v[a] += (0.5 * dt / s.mass) * f[a];
+                x[a] += dt * v[a];
+                l[a] += (0.5 * dt) * t[a];
+            }
+            // a short last chunk repeats its last particle in the spare lanes
+            let at = |a: usize| a.min(m - 1);
+            let lane = |g: &dyn Fn(usize) -> f64| F64x4::new(std::array::from_fn(|a| g(at(a))));
+            let ql = QuatLanes { w: lane(&|a| q[a].w), x: lane(&|a| q[a].x), y: lane(&|a| q[a].y), z: lane(&|a| q[a].z) };
+            let ll = V3::gather(std::array::from_fn(|a| l[at(a)]));
+            let il = V3::gather(std::array::from_fn(|a| species[kind[at(a)] as usize].inertia));
+            let out = richardson_lanes(ql, ll, il, 0.5 * dt);
+            for a in 0..m {
+                // a body without angular momentum does not turn (and keeps q bit for bit)
+                if l[a] != DVec3::ZERO {
+                    let c = |v: F64x4| v.as_array_ref()[a];
+                    q[a] = Quat::new(c(out.w), c(out.x), c(out.y), c(out.z));
                 }
             }
         });
@@ -93,6 +134,78 @@ fn richardson(q: &mut Quat, l: DVec3, inertia: DVec3, dtq: f64) {
     let wq = Quat::vec_mul(w, qhalf);
     qhalf = Quat::new(qhalf.w + h * wq.w, qhalf.x + h * wq.x, qhalf.y + h * wq.y, qhalf.z + h * wq.z).normalize();
     *q = Quat::new(2.0 * qhalf.w - qfull.w, 2.0 * qhalf.x - qfull.x, 2.0 * qhalf.y - qfull.y, 2.0 * qhalf.z - qfull.z).normalize();
+}
+
+/// A quaternion over [`Real`] lanes, for [`richardson_lanes`].
+#[derive(Clone, Copy)]
+struct QuatLanes<T> {
+    w: T,
+    x: T,
+    y: T,
+    z: T,
+}
+
+impl<T: Real> QuatLanes<T> {
+    /// q + s·d, component by component
+    #[inline(always)]
+    fn plus_scaled(self, s: T, d: Self) -> Self {
+        QuatLanes { w: self.w + s * d.w, x: self.x + s * d.x, y: self.y + s * d.y, z: self.z + s * d.z }
+    }
+    /// [`Quat::normalize`]
+    #[inline(always)]
+    fn normalize(self) -> Self {
+        let n = T::splat(1.0) / (self.w * self.w + self.x * self.x + self.y * self.y + self.z * self.z).sqrt();
+        QuatLanes { w: self.w * n, x: self.x * n, y: self.y * n, z: self.z * n }
+    }
+    /// [`Quat::vec_mul`]: (0, v) ⊗ q
+    #[inline(always)]
+    fn vec_mul(v: V3<T>, q: Self) -> Self {
+        QuatLanes {
+            w: v.x.neg() * q.x - v.y * q.y - v.z * q.z,
+            x: q.w * v.x + v.y * q.z - v.z * q.y,
+            y: q.w * v.y + v.z * q.x - v.x * q.z,
+            z: q.w * v.z + v.x * q.y - v.y * q.x,
+        }
+    }
+    /// [`omega_from`]: ω = R diag(1/I) Rᵀ L with R = R(q) as [`Quat::to_mat`], in glam's
+    /// order of operations
+    #[inline(always)]
+    fn omega(self, l: V3<T>, inertia: V3<T>) -> V3<T> {
+        let (w, i, j, k) = (self.w, self.x, self.y, self.z);
+        let two = T::splat(2.0);
+        let (w2, i2, j2, k2) = (w * w, i * i, j * j, k * k);
+        let (twoij, twoik, twojk) = (two * i * j, two * i * k, two * j * k);
+        let (twoiw, twojw, twokw) = (two * i * w, two * j * w, two * k * w);
+        // rows of R
+        let r0 = V3::new(w2 + i2 - j2 - k2, twoij - twokw, twojw + twoik);
+        let r1 = V3::new(twoij + twokw, w2 - i2 + j2 - k2, twojk - twoiw);
+        let r2 = V3::new(twoik - twojw, twojk + twoiw, w2 - i2 - j2 + k2);
+        // L_body = Rᵀ L = r0 L_x + r1 L_y + r2 L_z
+        let lb = r0.scale(l.x) + r1.scale(l.y) + r2.scale(l.z);
+        let wb = V3::new(lb.x.div_or_zero(inertia.x), lb.y.div_or_zero(inertia.y), lb.z.div_or_zero(inertia.z));
+        // R ω_body: R's columns are (r0.x, r1.x, r2.x), …
+        let col = |a: usize| -> V3<T> {
+            let pick = |r: V3<T>| [r.x, r.y, r.z][a];
+            V3::new(pick(r0), pick(r1), pick(r2))
+        };
+        col(0).scale(wb.x) + col(1).scale(wb.y) + col(2).scale(wb.z)
+    }
+}
+
+/// [`richardson`] over lanes: each lane the scalar result bit for bit.
+#[inline(always)]
+fn richardson_lanes<T: Real>(q: QuatLanes<T>, l: V3<T>, inertia: V3<T>, dtq: f64) -> QuatLanes<T> {
+    let dtq = T::splat(dtq);
+    let h = T::splat(0.5) * dtq;
+    let w = q.omega(l, inertia);
+    let wq = QuatLanes::vec_mul(w, q);
+    let qfull = q.plus_scaled(dtq, wq).normalize();
+    let mut qhalf = q.plus_scaled(h, wq).normalize();
+    let w = qhalf.omega(l, inertia);
+    let wq = QuatLanes::vec_mul(w, qhalf);
+    qhalf = qhalf.plus_scaled(h, wq).normalize();
+    let two = T::splat(2.0);
+    QuatLanes { w: two * qhalf.w - qfull.w, x: two * qhalf.x - qfull.x, y: two * qhalf.y - qfull.y, z: two * qhalf.z - qfull.z }.normalize()
 }
 
 /// Free-rotation NO_SQUISH step of length Δt for the current angular momentum L (lab).
@@ -242,6 +355,40 @@ mod tests {
         let mut q = Quat::IDENTITY;
         assert!(!symmetric_top(&mut q, DVec3::X, DVec3::new(1.0, 2.0, 3.0), 0.1));
         assert_eq!(q, Quat::IDENTITY);
+    }
+
+    #[test]
+    fn richardson_in_lanes_is_the_scalar_richardson() {
+        // 11 bodies (two full chunks of four and a short one), two shapes, one with a zero
+        // moment, one without angular momentum
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut sys = one_body(DVec3::new(1.0, 1.0, 0.1), DVec3::new(0.03, -0.02, 0.05));
+        sys.species.push(Species::new(DVec3::new(1.0, 0.6, 0.2), 2.6));
+        sys.species[1].inertia.y = 0.0;
+        for k in 1..11 {
+            let q = Quat::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize();
+            sys.particles.push(1 + k as u64, (k % 2) as u32, DVec3::splat(k as f64), q);
+            sys.particles.angmom[k] = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5);
+            sys.particles.torque[k] = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5);
+        }
+        sys.particles.angmom[6] = DVec3::ZERO;
+        sys.particles.torque[6] = DVec3::ZERO;
+        let before = sys.clone();
+        let dt = 0.01;
+        initial_integrate(&mut sys, dt, Rotation::Richardson);
+        for k in 0..11 {
+            let s = &before.species[before.particles.kind[k] as usize];
+            let l = before.particles.angmom[k] + (0.5 * dt) * before.particles.torque[k];
+            let mut q = before.particles.q[k];
+            if l != DVec3::ZERO {
+                richardson(&mut q, l, s.inertia, 0.5 * dt);
+            }
+            assert_eq!(sys.particles.q[k], q, "body {k}");
+            assert_eq!(sys.particles.angmom[k], l, "body {k}");
+        }
+        assert_eq!(sys.particles.q[6], before.particles.q[6], "a body without angular momentum keeps q");
+        assert_ne!(sys.particles.q[3], before.particles.q[3], "the bodies turn");
     }
 
     #[test]
