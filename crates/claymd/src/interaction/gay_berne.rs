@@ -226,19 +226,19 @@ impl GayBerne {
 
     /// U_r = 4ε(ϱ¹² − ϱ⁶) and −dU_r/dh at gap h, ϱ = σ/(h + γσ).
     #[inline(always)]
-    fn radial(&self, c: GbPairCoeff, h: f64) -> (f64, f64) {
-        let varrho = c.sigma / (h + self.gamma * c.sigma);
+    fn radial<T: Real>(&self, epsilon: T, sigma: T, h: T) -> (T, T) {
+        let varrho = sigma / (h + T::splat(self.gamma) * sigma);
         let v3 = varrho * varrho * varrho;
         let v6 = v3 * v3;
         let v12 = v6 * v6;
-        (4.0 * c.epsilon * (v12 - v6), 24.0 * c.epsilon * (2.0 * v12 - v6) * varrho / c.sigma)
+        (T::splat(4.0) * epsilon * (v12 - v6), T::splat(24.0) * epsilon * (T::splat(2.0) * v12 - v6) * varrho / sigma)
     }
 
     /// η = base^(υ/2), with the exponents of the common cases exact.
     #[inline(always)]
-    fn eta(&self, base: f64) -> f64 {
+    fn eta<T: Real>(&self, base: T) -> T {
         if self.upsilon == 0.0 {
-            1.0
+            T::splat(1.0)
         } else if self.upsilon == 1.0 {
             base.sqrt()
         } else if self.upsilon == 2.0 {
@@ -250,11 +250,11 @@ impl GayBerne {
 
     /// χ = base^μ and 4μ base^(μ−1) (the factor of ∂χ/∂r before 1/r²).
     #[inline(always)]
-    fn chi(&self, base: f64) -> (f64, f64) {
+    fn chi<T: Real>(&self, base: T) -> (T, T) {
         if self.mu == 1.0 {
-            (base, 4.0)
+            (base, T::splat(4.0))
         } else {
-            (base.powf(self.mu), 4.0 * self.mu * base.powf(self.mu - 1.0))
+            (base.powf(self.mu), T::splat(4.0 * self.mu) * base.powf(self.mu - 1.0))
         }
     }
 
@@ -316,34 +316,17 @@ impl GayBerne {
         let h = rl - sigma12;
 
         // radial part: U_r = 4ε(ϱ¹² − ϱ⁶), −dU_r/dh = 24ε(2ϱ¹² − ϱ⁶)ϱ/σ, ϱ = σ/(h + γσ)
-        let varrho = tp.sigma / (h + T::splat(self.gamma) * tp.sigma);
-        let v3 = varrho * varrho * varrho;
-        let v6 = v3 * v3;
-        let v12 = v6 * v6;
-        let u_r = T::splat(4.0) * tp.epsilon * (v12 - v6);
-        let minus_dur_dh = T::splat(24.0) * tp.epsilon * (T::splat(2.0) * v12 - v6) * varrho / tp.sigma;
+        let (u_r, minus_dur_dh) = self.radial(tp.epsilon, tp.sigma, h);
 
         // η (no r dependence)
         let eta_base = tp.eta_pref * inv_det_g;
-        let eta = if self.upsilon == 0.0 {
-            one
-        } else if self.upsilon == 1.0 {
-            eta_base.sqrt()
-        } else if self.upsilon == 2.0 {
-            eta_base
-        } else {
-            eta_base.powf(0.5 * self.upsilon)
-        };
+        let eta = self.eta(eta_base);
 
         // χ
         let (iota, _) = solve(tp.alpha_b, tp.inv_alpha_b, tp.gi, tp.gj, r);
         let chi_base = T::splat(2.0) * iota.dot(rhat) * rinv;
         let rinv2 = rinv * rinv;
-        let (chi, dchi) = if self.mu == 1.0 {
-            (chi_base, T::splat(4.0))
-        } else {
-            (chi_base.powf(self.mu), T::splat(4.0 * self.mu) * chi_base.powf(self.mu - 1.0))
-        };
+        let (chi, dchi) = self.chi(chi_base);
         let dchi_pref = dchi * rinv2;
 
         let hs = sigma12 * sigma12 * sigma12 * T::splat(0.5) * rinv2;
@@ -375,7 +358,7 @@ impl GayBerne {
         let h = rsq.sqrt() - sigma12;
 
         // radial part
-        let (u_r, minus_dur_dh) = self.radial(c, h);
+        let (u_r, minus_dur_dh) = self.radial(c.epsilon, c.sigma, h);
 
         // η (no r dependence)
         let eta_base = 2.0 * self.lshape[ki as usize] * self.lshape[kj as usize] / det_g;
