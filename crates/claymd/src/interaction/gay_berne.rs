@@ -52,27 +52,14 @@ pub struct GayBerne {
     /// ε_a = ε_b), for the closed-form kernel; `None` otherwise
     axial: Option<Vec<[f64; 4]>>,
     /// per type pair (row-major), what the closed form needs, when `axial` is set
-    axial_pairs: Vec<AxialPair>,
+    axial_pairs: Vec<AxialLanes<f64>>,
 }
 
-/// Constants of one type pair for the closed form of bodies of revolution: its (ε, σ), α and
-/// 1/α of G and B, the η prefactor 2 s_i s_j, and δ, γ of both types (see
-/// [`GayBerne::evaluate`]). 1/α is the same quotient the kernel would form, so the results
-/// are bitwise those of computing it per pair.
+/// Constants of one type pair for the closed form of bodies of revolution (`T = f64`), or of
+/// one type pair per lane: (ε, σ), α and 1/α of G and B, the η prefactor 2 s_i s_j, and δ, γ
+/// of both types (see [`GayBerne::evaluate`]). 1/α is the same quotient the kernel would
+/// form, so the results are bitwise those of computing it per pair.
 #[derive(Clone, Copy, Debug)]
-struct AxialPair {
-    coeff: GbPairCoeff,
-    alpha_g: f64,
-    inv_alpha_g: f64,
-    alpha_b: f64,
-    inv_alpha_b: f64,
-    eta_pref: f64,
-    delta: [f64; 2],
-    gamma: [f64; 2],
-}
-
-/// [`AxialPair`] over lanes (one type pair per lane).
-#[derive(Clone, Copy)]
 struct AxialLanes<T> {
     epsilon: T,
     sigma: T,
@@ -87,41 +74,22 @@ struct AxialLanes<T> {
     gj: T,
 }
 
-impl AxialLanes<f64> {
-    #[inline(always)]
-    fn of(t: &AxialPair) -> Self {
-        AxialLanes {
-            epsilon: t.coeff.epsilon,
-            sigma: t.coeff.sigma,
-            alpha_g: t.alpha_g,
-            inv_alpha_g: t.inv_alpha_g,
-            alpha_b: t.alpha_b,
-            inv_alpha_b: t.inv_alpha_b,
-            eta_pref: t.eta_pref,
-            di: t.delta[0],
-            dj: t.delta[1],
-            gi: t.gamma[0],
-            gj: t.gamma[1],
-        }
-    }
-}
-
 impl AxialLanes<F64x4> {
     #[inline(always)]
-    fn of(t: [&AxialPair; 4]) -> Self {
-        let g = |f: &dyn Fn(&AxialPair) -> f64| F64x4::new([f(t[0]), f(t[1]), f(t[2]), f(t[3])]);
+    fn of(t: [&AxialLanes<f64>; 4]) -> Self {
+        let g = |f: &dyn Fn(&AxialLanes<f64>) -> f64| F64x4::new([f(t[0]), f(t[1]), f(t[2]), f(t[3])]);
         AxialLanes {
-            epsilon: g(&|t| t.coeff.epsilon),
-            sigma: g(&|t| t.coeff.sigma),
+            epsilon: g(&|t| t.epsilon),
+            sigma: g(&|t| t.sigma),
             alpha_g: g(&|t| t.alpha_g),
             inv_alpha_g: g(&|t| t.inv_alpha_g),
             alpha_b: g(&|t| t.alpha_b),
             inv_alpha_b: g(&|t| t.inv_alpha_b),
             eta_pref: g(&|t| t.eta_pref),
-            di: g(&|t| t.delta[0]),
-            dj: g(&|t| t.delta[1]),
-            gi: g(&|t| t.gamma[0]),
-            gj: g(&|t| t.gamma[1]),
+            di: g(&|t| t.di),
+            dj: g(&|t| t.dj),
+            gi: g(&|t| t.gi),
+            gj: g(&|t| t.gj),
         }
     }
 }
@@ -194,15 +162,18 @@ impl GayBerne {
                     let (ki, kj) = (m / ntypes, m % ntypes);
                     let (ai, aj) = (ax[ki], ax[kj]);
                     let (alpha_g, alpha_b) = (ai[0] + aj[0], ai[2] + aj[2]);
-                    AxialPair {
-                        coeff: coeff[m],
+                    AxialLanes {
+                        epsilon: coeff[m].epsilon,
+                        sigma: coeff[m].sigma,
                         alpha_g,
                         inv_alpha_g: 1.0 / alpha_g,
                         alpha_b,
                         inv_alpha_b: 1.0 / alpha_b,
                         eta_pref: 2.0 * lshape[ki] * lshape[kj],
-                        delta: [ai[1], aj[1]],
-                        gamma: [ai[3], aj[3]],
+                        di: ai[1],
+                        dj: aj[1],
+                        gi: ai[3],
+                        gj: aj[3],
                     }
                 })
                 .collect(),
@@ -279,8 +250,8 @@ impl GayBerne {
     /// [`GayBerne::evaluate_general`] to round-off (tested).
     #[inline(always)]
     fn evaluate_axial(&self, ki: u32, kj: u32, ni: DVec3, nj: DVec3, r: DVec3) -> PairTerms {
-        let tp = AxialLanes::<f64>::of(&self.axial_pairs[ki as usize * self.ntypes + kj as usize]);
-        let o = self.axial_kernel(&tp, ni.into(), nj.into(), r.into());
+        let tp = &self.axial_pairs[ki as usize * self.ntypes + kj as usize];
+        let o = self.axial_kernel(tp, ni.into(), nj.into(), r.into());
         PairTerms {
             energy: o.energy,
             force_i: o.force_i.into(),
