@@ -16,7 +16,7 @@
 //!   five. Bodies without two equal moments fall back to NO_SQUISH.
 
 use crate::math::{DVec3, F64x4, Quat, Real, V3};
-use crate::system::{omega_from, System};
+use crate::system::System;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -35,9 +35,11 @@ pub enum Rotation {
 
 /// First half of the step: v += Δt/(2m) F; x += Δt v; L += Δt/2 τ; q advanced by Δt.
 pub fn initial_integrate(sys: &mut System, dt: f64, rotation: Rotation) {
-    if rotation == Rotation::Richardson {
-        return initial_integrate_richardson(sys, dt);
-    }
+    let symmetric = match rotation {
+        Rotation::Richardson => return initial_integrate_richardson(sys, dt),
+        Rotation::NoSquish => false,
+        Rotation::SymmetricTop => true,
+    };
     let species = &sys.species;
     let p = &mut sys.particles;
     p.x.par_iter_mut()
@@ -56,20 +58,15 @@ pub fn initial_integrate(sys: &mut System, dt: f64, rotation: Rotation) {
             if *l == DVec3::ZERO {
                 return;
             }
-            match rotation {
-                Rotation::Richardson => richardson(q, *l, s.inertia, 0.5 * dt),
-                Rotation::NoSquish => no_squish(q, *l, s.inertia, dt),
-                Rotation::SymmetricTop => {
-                    if !symmetric_top(q, *l, s.inertia, dt) {
-                        no_squish(q, *l, s.inertia, dt)
-                    }
-                }
+            // the exact top where asked and the body has two equal moments, else NO_SQUISH
+            if !(symmetric && symmetric_top(q, *l, s.inertia, dt)) {
+                no_squish(q, *l, s.inertia, dt)
             }
         });
 }
 
 /// [`initial_integrate`] with the Richardson rotation, four particles at a time in lanes
-/// (each bitwise the scalar [`richardson`]).
+/// ([`richardson_lanes`]).
 fn initial_integrate_richardson(sys: &mut System, dt: f64) {
     const L: usize = 4;
     let species = &sys.species;
@@ -120,20 +117,6 @@ pub fn final_integrate(sys: &mut System, dt: f64) {
             *v += (0.5 * dt / s.mass) * *f;
             *l += (0.5 * dt) * *t;
         });
-}
-
-/// LAMMPS `MathExtra::richardson` with dtq = Δt/2: full and two half updates of
-/// dq/dt = ½ (0, ω) ⊗ q, combined as q = N(2 q_half − q_full).
-fn richardson(q: &mut Quat, l: DVec3, inertia: DVec3, dtq: f64) {
-    let w = omega_from(*q, l, inertia);
-    let wq = Quat::vec_mul(w, *q);
-    let qfull = Quat::new(q.w + dtq * wq.w, q.x + dtq * wq.x, q.y + dtq * wq.y, q.z + dtq * wq.z).normalize();
-    let h = 0.5 * dtq;
-    let mut qhalf = Quat::new(q.w + h * wq.w, q.x + h * wq.x, q.y + h * wq.y, q.z + h * wq.z).normalize();
-    let w = omega_from(qhalf, l, inertia);
-    let wq = Quat::vec_mul(w, qhalf);
-    qhalf = Quat::new(qhalf.w + h * wq.w, qhalf.x + h * wq.x, qhalf.y + h * wq.y, qhalf.z + h * wq.z).normalize();
-    *q = Quat::new(2.0 * qhalf.w - qfull.w, 2.0 * qhalf.x - qfull.x, 2.0 * qhalf.y - qfull.y, 2.0 * qhalf.z - qfull.z).normalize();
 }
 
 /// A quaternion over [`Real`] lanes, for [`richardson_lanes`].
@@ -192,7 +175,9 @@ impl<T: Real> QuatLanes<T> {
     }
 }
 
-/// [`richardson`] over lanes: each lane the scalar result bit for bit.
+/// LAMMPS `MathExtra::richardson` with dtq = Δt/2, over lanes: full and two half updates of
+/// dq/dt = ½ (0, ω) ⊗ q, combined as q = N(2 q_half − q_full), each lane bitwise LAMMPS's
+/// scalar form (the test's `richardson`).
 #[inline(always)]
 fn richardson_lanes<T: Real>(q: QuatLanes<T>, l: V3<T>, inertia: V3<T>, dtq: f64) -> QuatLanes<T> {
     let dtq = T::splat(dtq);
@@ -282,7 +267,21 @@ fn ns_rotate(k: usize, p: &mut [f64; 4], q: &mut [f64; 4], inertia: DVec3, dt: f
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::system::{Domain, Particles, Species};
+    use crate::system::{omega_from, Domain, Particles, Species};
+
+    /// LAMMPS `MathExtra::richardson` with dtq = Δt/2 written as LAMMPS writes it, one body at a
+    /// time: the reference the lanes must equal bit for bit.
+    fn richardson(q: &mut Quat, l: DVec3, inertia: DVec3, dtq: f64) {
+        let w = omega_from(*q, l, inertia);
+        let wq = Quat::vec_mul(w, *q);
+        let qfull = Quat::new(q.w + dtq * wq.w, q.x + dtq * wq.x, q.y + dtq * wq.y, q.z + dtq * wq.z).normalize();
+        let h = 0.5 * dtq;
+        let mut qhalf = Quat::new(q.w + h * wq.w, q.x + h * wq.x, q.y + h * wq.y, q.z + h * wq.z).normalize();
+        let w = omega_from(qhalf, l, inertia);
+        let wq = Quat::vec_mul(w, qhalf);
+        qhalf = Quat::new(qhalf.w + h * wq.w, qhalf.x + h * wq.x, qhalf.y + h * wq.y, qhalf.z + h * wq.z).normalize();
+        *q = Quat::new(2.0 * qhalf.w - qfull.w, 2.0 * qhalf.x - qfull.x, 2.0 * qhalf.y - qfull.y, 2.0 * qhalf.z - qfull.z).normalize();
+    }
 
     /// One free body of semi-axes `radii` at the origin, tilted, with angular momentum `l`.
     fn one_body(radii: DVec3, l: DVec3) -> System {
