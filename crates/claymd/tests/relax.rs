@@ -147,3 +147,34 @@ fn with_friction_the_springs_are_kept_and_follow_the_relaxation() {
     let (xa, xb) = (sim.system().particles.x[2], fresh.system().particles.x[2]);
     assert!((xa - xb).length() > 1e-6, "same rest state with and without history: {xa:?} {xb:?}");
 }
+
+/// 288 platelets of the dense clay benchmark with friction, relaxed by 150 FIRE iterations
+/// (with the stiffness preconditioner and with FIRE's own masses) on a pool of `threads`.
+fn relaxed_on(
+    threads: usize,
+    preconditioner: Preconditioner,
+) -> (claymd::system::System, Vec<claymd::system::ContactRecord>, claymd::protocol::Ledger) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let set = ["friction.mu=0.5".to_string(), "friction.h_f=0.2".to_string()];
+        let mut sim = claymd::bench::clay_dense(3, 32, 300.0, &set).unwrap();
+        for _ in 0..20 {
+            sim.step().unwrap();
+        }
+        let tol = RelaxTolerance { force_ratio: 0.0, torque_ratio: 0.0, max_iterations: 150 };
+        let out = sim.relax(FireParams { preconditioner, ..FireParams::default() }, tol).unwrap();
+        assert_eq!(out.iterations, 150, "{out:?}");
+        (sim.system().clone(), sim.contact_records(), sim.ledger())
+    })
+}
+
+#[test]
+fn fire_is_bitwise_the_same_on_one_two_and_three_threads() {
+    for pre in [Preconditioner::Stiffness, Preconditioner::None] {
+        let (a, b, c) = (relaxed_on(1, pre), relaxed_on(2, pre), relaxed_on(3, pre));
+        assert!(!a.1.is_empty(), "the sample has contacts");
+        assert!(a.0 == b.0 && b.0 == c.0, "{pre:?}: states differ between 1, 2 and 3 threads");
+        assert!(a.1 == b.1 && b.1 == c.1, "{pre:?}: springs differ between 1, 2 and 3 threads");
+        assert!(a.2 == b.2 && b.2 == c.2, "{pre:?}: ledgers differ between 1, 2 and 3 threads");
+    }
+}

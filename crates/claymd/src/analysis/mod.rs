@@ -92,15 +92,21 @@ pub fn kinetic(sys: &System) -> (f64, f64, [f64; 9]) {
         }
         acc
     };
-    let parts: Vec<(f64, f64, [f64; 9])> = (0..n.div_ceil(CHUNK)).into_par_iter().map(chunk).collect();
-    parts.into_iter().fold((0.0, 0.0, [0.0; 9]), |mut a, b| {
+    let add = |mut a: (f64, f64, [f64; 9]), b: (f64, f64, [f64; 9])| {
         a.0 += b.0;
         a.1 += b.1;
         for k in 0..9 {
             a.2[k] += b.2[k];
         }
         a
-    })
+    };
+    let chunks = n.div_ceil(CHUNK);
+    if chunks <= 1 {
+        // a small sample: one chunk, on the calling thread, without a fork or an allocation
+        return (0..chunks).map(chunk).fold((0.0, 0.0, [0.0; 9]), add);
+    }
+    let parts: Vec<(f64, f64, [f64; 9])> = (0..chunks).into_par_iter().map(chunk).collect();
+    parts.into_iter().fold((0.0, 0.0, [0.0; 9]), add)
 }
 
 /// A criterion's ratio a / b of non-negative sums: +∞ for a > 0 = b, 0 for 0 / 0 (nothing to

@@ -74,14 +74,7 @@ impl System {
     /// angular momentum ([`omega`](Self::omega)).
     #[inline]
     pub fn inverse_inertia(&self, k: usize, l: DVec3) -> DVec3 {
-        let s = &self.species[self.particles.kind[k] as usize];
-        let (q, i) = (self.particles.q[k], s.inertia);
-        if i.x == i.y && i.x > 0.0 && i.z > 0.0 {
-            let n = DVec3::new(2.0 * (q.x * q.z + q.w * q.y), 2.0 * (q.y * q.z - q.w * q.x), q.w * q.w - q.x * q.x - q.y * q.y + q.z * q.z);
-            l / i.x + (1.0 / i.z - 1.0 / i.x) * n.dot(l) * n
-        } else {
-            omega_from(q, l, i)
-        }
+        inverse_inertia_of(&self.species[self.particles.kind[k] as usize], self.particles.q[k], l)
     }
 
     /// Wrap all positions into the box.
@@ -90,6 +83,19 @@ impl System {
         for (x, im) in p.x.iter_mut().zip(p.image.iter_mut()) {
             self.domain.wrap(x, im);
         }
+    }
+}
+
+/// R I⁻¹ Rᵀ l for a body of species `s` at orientation q and a lab-frame vector l
+/// ([`System::inverse_inertia`] of a particle, for loops that hold its arrays apart).
+#[inline]
+pub fn inverse_inertia_of(s: &Species, q: Quat, l: DVec3) -> DVec3 {
+    let i = s.inertia;
+    if i.x == i.y && i.x > 0.0 && i.z > 0.0 {
+        let n = DVec3::new(2.0 * (q.x * q.z + q.w * q.y), 2.0 * (q.y * q.z - q.w * q.x), q.w * q.w - q.x * q.x - q.y * q.y + q.z * q.z);
+        l / i.x + (1.0 / i.z - 1.0 / i.x) * n.dot(l) * n
+    } else {
+        omega_from(q, l, i)
     }
 }
 

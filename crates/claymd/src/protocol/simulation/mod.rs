@@ -79,6 +79,8 @@ pub struct Simulation {
     /// FIRE scratch: each particle's (Δx, Δθ) since the last force evaluation, and its ω
     moved: Vec<(DVec3, DVec3)>,
     omega_scratch: Vec<DVec3>,
+    /// per-particle terms of a FIRE iteration's parallel passes, summed in order afterwards
+    fire_terms: Vec<[f64; 4]>,
     /// FIRE scratch of the stiffness preconditioner: each particle's contact stiffness K_k
     stiffness: Vec<f64>,
     trace: Option<(usize, std::sync::Mutex<Option<TraceRecord>>)>,
@@ -171,6 +173,7 @@ impl Simulation {
             mass_total,
             moved: Vec::new(),
             omega_scratch: Vec::new(),
+            fire_terms: Vec::new(),
             stiffness: Vec::new(),
             trace: plan.output.trace.as_ref().map(|t| (t.particle, std::sync::Mutex::new(None))),
             sort_every: plan.sort_every,

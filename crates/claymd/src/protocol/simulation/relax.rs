@@ -14,6 +14,8 @@ use crate::error::{Error, Result};
 use crate::integrate::fire::{FireParams, FireState, Power, Preconditioner};
 use crate::interaction::friction::FrictionStep;
 use crate::math::{DVec3, Quat};
+use crate::system::{inverse_inertia_of, Particles};
+use rayon::prelude::*;
 
 /// When a relaxation is done: both ratios at or below their bound (docs/model.md#equilibrium-criteria).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,11 +69,6 @@ fn rotated(q: Quat, w: DVec3) -> Quat {
 }
 
 impl Simulation {
-    /// The largest semi-axis of particle k (its rim radius, µm).
-    fn rim(&self, k: usize) -> f64 {
-        self.system.species[self.system.particles.kind[k] as usize].radii.max_element()
-    }
-
     /// The mean rim radius a (µm), the lever arm of the torque ratio.
     pub fn mean_rim(&self) -> f64 {
         self.rim_mean
@@ -288,15 +285,23 @@ impl Simulation {
         moved.clear();
         moved.resize(n, (DVec3::ZERO, DVec3::ZERO));
         omega.resize(n, DVec3::ZERO);
+        // the per-particle passes run in parallel and write each particle's terms into `terms`;
+        // the sums over the particles are then taken on one thread in particle order, so that
+        // every result is bitwise the same on any number of threads
+        let mut terms = std::mem::take(&mut self.fire_terms);
+        terms.resize(n, [0.0; 4]);
         // the power of the current velocities, translations and rotations
         let sys = &self.system;
-        let power: f64 =
-            (0..n).map(|k| sys.particles.f[k].dot(sys.particles.v[k]) + sys.particles.torque[k].dot(sys.omega(k)) / s(k).1).sum();
+        terms.par_iter_mut().enumerate().with_min_len(crate::PARTICLES_PER_TASK).for_each(|(k, t)| {
+            t[0] = sys.particles.f[k].dot(sys.particles.v[k]) + sys.particles.torque[k].dot(sys.omega(k)) / s(k).1;
+        });
+        let power: f64 = terms.iter().map(|t| t[0]).sum();
         let (what, back) = st.power(power + box_f * st.box_v);
         match what {
             Power::Stuck => {
                 self.moved = moved;
                 self.omega_scratch = omega;
+                self.fire_terms = terms;
                 st.scale = scale;
                 let (force_ratio, torque_ratio) = self.ratios_with_rim(a_rim);
                 let stress = self.controlled_stress(box_dof);
@@ -322,31 +327,42 @@ impl Simulation {
         }
         // semi-implicit Euler: velocities from the forces, then FIRE's mixing towards them
         let dt = st.dt;
-        let (mut v2, mut f2, mut l2, mut t2) = (0.0, 0.0, 0.0, 0.0);
-        for k in 0..n {
-            let m = self.system.mass(k) * s(k).0;
-            let p = &mut self.system.particles;
-            p.v[k] += dt * p.f[k] / m;
-            p.angmom[k] += dt * p.torque[k];
+        {
+            let species = &self.system.species;
+            let Particles { kind, q, v, angmom, f, torque, .. } = &mut self.system.particles;
+            let (kind, q, f, torque) = (&*kind, &*q, &*f, &*torque);
+            v.par_iter_mut()
+                .zip(angmom.par_iter_mut())
+                .zip(terms.par_iter_mut())
+                .enumerate()
+                .with_min_len(crate::PARTICLES_PER_TASK)
+                .for_each(|(k, ((v, l), t))| {
+                    let sp = &species[kind[k] as usize];
+                    let m = sp.mass * s(k).0;
+                    *v += dt * f[k] / m;
+                    *l += dt * torque[k];
+                    *t = if precondition {
+                        // the mixing in the metric of the kinetic energy (mass-weighted coordinates):
+                        // v ← (1−α) v + α (|u|/|g|) M⁻¹F with |u|² = Σ M v², |g|² = Σ F·M⁻¹F, and
+                        // likewise L ← (1−α) L + α (|u_r|/|g_r|) τ with |u_r|² = Σ ω·L, |g_r|² = Σ τ·I⁻¹τ
+                        let sr = s(k).1;
+                        [
+                            m * v.length_squared(),
+                            f[k].length_squared() / m,
+                            inverse_inertia_of(sp, q[k], *l).dot(*l) / sr,
+                            inverse_inertia_of(sp, q[k], torque[k]).dot(torque[k]) / sr,
+                        ]
+                    } else {
+                        [v.length_squared(), f[k].length_squared(), l.length_squared(), torque[k].length_squared()]
+                    };
+                });
         }
-        for k in 0..n {
-            let sys = &self.system;
-            let p = &sys.particles;
-            if precondition {
-                // the mixing in the metric of the kinetic energy (mass-weighted coordinates):
-                // v ← (1−α) v + α (|u|/|g|) M⁻¹F with |u|² = Σ M v², |g|² = Σ F·M⁻¹F, and
-                // likewise L ← (1−α) L + α (|u_r|/|g_r|) τ with |u_r|² = Σ ω·L, |g_r|² = Σ τ·I⁻¹τ
-                let (m, sr) = (sys.mass(k) * s(k).0, s(k).1);
-                v2 += m * p.v[k].length_squared();
-                f2 += p.f[k].length_squared() / m;
-                l2 += sys.omega(k).dot(p.angmom[k]) / sr;
-                t2 += sys.inverse_inertia(k, p.torque[k]).dot(p.torque[k]) / sr;
-            } else {
-                v2 += p.v[k].length_squared();
-                f2 += p.f[k].length_squared();
-                l2 += p.angmom[k].length_squared();
-                t2 += p.torque[k].length_squared();
-            }
+        let (mut v2, mut f2, mut l2, mut t2) = (0.0, 0.0, 0.0, 0.0);
+        for t in &terms {
+            v2 += t[0];
+            f2 += t[1];
+            l2 += t[2];
+            t2 += t[3];
         }
         let a = st.alpha;
         let (cv, cl) = (if f2 > 0.0 { a * (v2 / f2).sqrt() } else { 0.0 }, if t2 > 0.0 { a * (l2 / t2).sqrt() } else { 0.0 });
@@ -357,34 +373,55 @@ impl Simulation {
                 st.box_v = 0.0;
             }
         }
-        let mut reach: f64 = self.nl.r_list * st.box_v.abs() * dt;
-        for k in 0..n {
-            let m = if precondition { self.system.mass(k) * s(k).0 } else { 1.0 };
-            let p = &mut self.system.particles;
-            p.v[k] = (1.0 - a) * p.v[k] + (cv / m) * p.f[k];
-            p.angmom[k] = (1.0 - a) * p.angmom[k] + cl * p.torque[k];
-            omega[k] = self.system.omega(k) / s(k).1;
-            reach = reach.max((self.system.particles.v[k].length() + self.rim(k) * omega[k].length()) * dt);
+        {
+            let species = &self.system.species;
+            let Particles { kind, q, v, angmom, f, torque, .. } = &mut self.system.particles;
+            let (kind, q, f, torque) = (&*kind, &*q, &*f, &*torque);
+            v.par_iter_mut()
+                .zip(angmom.par_iter_mut())
+                .zip(omega.par_iter_mut().zip(terms.par_iter_mut()))
+                .enumerate()
+                .with_min_len(crate::PARTICLES_PER_TASK)
+                .for_each(|(k, ((v, l), (w, t)))| {
+                    let sp = &species[kind[k] as usize];
+                    let m = if precondition { sp.mass * s(k).0 } else { 1.0 };
+                    *v = (1.0 - a) * *v + (cv / m) * f[k];
+                    *l = (1.0 - a) * *l + cl * torque[k];
+                    *w = inverse_inertia_of(sp, q[k], *l) / s(k).1;
+                    t[0] = (v.length() + sp.radii.max_element() * w.length()) * dt;
+                });
         }
+        let reach = terms.iter().fold(self.nl.r_list * st.box_v.abs() * dt, |r, t| r.max(t[0]));
         st.scale = scale;
         // no point of a particle moves more than dmax in one iteration
         let h = if reach > params.dmax { dt * params.dmax / reach } else { dt };
         st.last_step = h;
         // the largest move of a point of a particle in this iteration, half step back included
+        {
+            let species = &self.system.species;
+            let Particles { kind, x, q, v, .. } = &mut self.system.particles;
+            let (kind, v, omega) = (&*kind, &*v, &omega);
+            x.par_iter_mut()
+                .zip(q.par_iter_mut())
+                .zip(moved.par_iter_mut().zip(terms.par_iter_mut()))
+                .enumerate()
+                .with_min_len(crate::PARTICLES_PER_TASK)
+                .for_each(|(k, ((x, q), (m, t)))| {
+                    let (dx, dw) = (h * v[k], h * omega[k]);
+                    *x += dx;
+                    *q = rotated(*q, dw);
+                    m.0 += dx;
+                    m.1 += dw;
+                    t[0] = m.0.length() + species[kind[k] as usize].radii.max_element() * m.1.length();
+                });
+        }
         let mut worst = (0, 0.0);
-        for (k, m) in moved.iter_mut().enumerate() {
-            let rim = self.rim(k);
-            let p = &mut self.system.particles;
-            let (dx, dw) = (h * p.v[k], h * omega[k]);
-            p.x[k] += dx;
-            p.q[k] = rotated(p.q[k], dw);
-            m.0 += dx;
-            m.1 += dw;
-            let jump = m.0.length() + rim * m.1.length();
-            if jump > worst.1 {
-                worst = (k, jump);
+        for (k, t) in terms.iter().enumerate() {
+            if t[0] > worst.1 {
+                worst = (k, t[0]);
             }
         }
+        self.fire_terms = terms;
         // the step is cut to dmax and the half step back undoes half of the last one: more
         // than 2 dmax means the pseudo-dynamics has come apart (a blow-up); stop before the
         // forces of the broken state are taken (the last checkpoint stays the good one)
