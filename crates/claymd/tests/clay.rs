@@ -4,7 +4,7 @@
 
 use claymd::config::LoadedConfig;
 use claymd::dlvo::DomainPair;
-use claymd::interaction::clay::{Clay, ClayParams, ForceModel, GapModel};
+use claymd::interaction::clay::{Clay, ClayParams, ForceModel, GapModel, WeightModel};
 use claymd::interaction::PairInteraction;
 use claymd::math::{DVec3, Quat};
 use claymd::system::Species;
@@ -42,26 +42,43 @@ fn rotate(q: Quat, theta: DVec3) -> Quat {
     }
 }
 
+/// The direction whose cosines with the normals give the face weights: r̂ for the centre line,
+/// κ̂ = G⁻¹r/|G⁻¹r| for the closest points (docs/model.md#face-weights).
+fn weight_direction(c: &Clay, qi: Quat, qj: Quat, r: DVec3) -> DVec3 {
+    match c.params().weights {
+        WeightModel::CentreLine => r.normalize(),
+        WeightModel::ClosestPoint => c.full_site(0, qi).g.add(&c.full_site(0, qj).g).inverse_det().0.mul_vec(r).normalize(),
+    }
+}
+
 /// A random pair whose gap lies in (lo, hi) µm and away from the core boundary; with
-/// `edge_on`, platelet j is turned so that |n_j·r̂| < 0.05.
+/// `edge_on`, platelet j is turned so that |c_j| < 0.05 (c_j = n_j·r̂, or n_j·κ̂ for the
+/// closest-point weights).
 fn random_pair(c: &Clay, rng: &mut Xoshiro256PlusPlus, lo: f64, hi: f64, edge_on: bool) -> (Quat, Quat, DVec3) {
     let h_th = c.params().radial[0].h_th;
     loop {
         let qi = random_quat(rng);
         let dir = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize();
         let mut qj = random_quat(rng);
-        if edge_on {
-            // rotate n_j into the plane ⟂ r̂, then tilt it slightly
-            let n = qj.to_mat().z_axis;
-            let axis = n.cross(dir).normalize();
-            let ang = (n.dot(dir)).acos() - std::f64::consts::FRAC_PI_2 + 0.05 * (rng.gen::<f64>() - 0.5);
-            qj = Quat::from_axis_angle(axis, ang) * qj;
-        }
         let dist = 0.2 + 2.0 * rng.gen::<f64>();
         let r = dir * dist;
+        if edge_on {
+            // rotate n_j into the plane ⟂ the weight direction (which for κ̂ moves with n_j, so
+            // a few times), then tilt it slightly
+            let tilt = 0.05 * (rng.gen::<f64>() - 0.5);
+            for _ in 0..4 {
+                let d = weight_direction(c, qi, qj, r);
+                let n = qj.to_mat().z_axis;
+                let axis = n.cross(d).normalize();
+                qj = Quat::from_axis_angle(axis, n.dot(d).acos() - std::f64::consts::FRAC_PI_2) * qj;
+            }
+            let n = qj.to_mat().z_axis;
+            qj = Quat::from_axis_angle(n.cross(weight_direction(c, qi, qj, r)).normalize(), tilt) * qj;
+        }
         if let Some((_, info)) = eval(c, qi, qj, r) {
-            let ci = c.site(0, qi).n.dot(dir).abs();
-            let cj = c.site(0, qj).n.dot(dir).abs();
+            let d = weight_direction(c, qi, qj, r);
+            let ci = c.site(0, qi).n.dot(d).abs();
+            let cj = c.site(0, qj).n.dot(d).abs();
             let a = c.params().a_exp;
             let away_from_zero = a == 1.0 || (ci > 1e-3 && cj > 1e-3);
             if info.h > lo && info.h < hi && (info.h - h_th).abs() > 1e-5 && away_from_zero && (!edge_on || cj < 0.05) {
@@ -120,6 +137,97 @@ fn exact_forces_and_torques_are_minus_gradient_of_energy() {
         check_gradient(&clay(e.clone()), 150, 5, 5e-4, 0.25, false);
         check_gradient(&clay(e), 100, 6, -0.02, 4.9e-4, false);
     }
+}
+
+#[test]
+fn closest_point_forces_and_torques_are_minus_gradient_of_energy() {
+    // the closest-point weights (docs/model.md#face-weights): c_k = n_k·κ̂ depends on r and on
+    // both orientations, through κ = G⁻¹r; with both gaps, across the face/edge switch
+    // (|c_j| < 0.05, where the face type of j changes sign) and inside the core
+    for preset in ["kaolinite-ph8", "kaolinite-ph4"] {
+        let p = ClayParams { weights: WeightModel::ClosestPoint, ..preset_params(preset) };
+        let c = clay(p.clone());
+        check_gradient(&c, 150, 21, 5e-4, 0.25, false);
+        check_gradient(&c, 100, 22, 5e-4, 0.25, true);
+        check_gradient(&c, 100, 23, -0.02, 4.9e-4, false);
+        let mut q = p.clone();
+        q.upsilon = 1.0;
+        q.mu = 2.0;
+        q.a_exp = 0.75;
+        q.face_wells = DVec3::new(0.6, 0.8, 1.4);
+        check_gradient(&clay(q), 150, 24, 5e-4, 0.25, false);
+        let e = ClayParams { gap: GapModel::Exact, ..p };
+        check_gradient(&clay(e.clone()), 150, 25, 5e-4, 0.25, false);
+        check_gradient(&clay(e.clone()), 100, 26, 5e-4, 0.25, true);
+        check_gradient(&clay(e), 100, 27, -0.02, 4.9e-4, false);
+    }
+}
+
+#[test]
+fn closest_point_weights_keep_offset_faces_faces_and_balance_angular_momentum() {
+    let p = preset_params("kaolinite-ph8");
+    let centre = clay(p.clone());
+    let closest = clay(ClayParams { weights: WeightModel::ClosestPoint, ..p });
+    let id = Quat::IDENTITY;
+    // parallel platelets 10 nm apart (centres 0.21 µm apart vertically), offset sideways by s:
+    // the centre line turns towards the plane of the faces, the closest points do not
+    for (s, w_centre_max, w_closest_min) in [(0.3, 0.35, 0.99), (0.6, 0.11, 0.99), (1.0, 0.05, 0.99)] {
+        let r = DVec3::new(s, 0.0, 0.21);
+        let (_, a) = eval(&centre, id, id, r).unwrap();
+        let (_, b) = eval(&closest, id, id, r).unwrap();
+        assert!(a.w.0 < w_centre_max && b.w.0 > w_closest_min && b.w.1 > w_closest_min, "offset {s}: w {:?} vs {:?}", a.w, b.w);
+        assert_eq!(format!("{:?}", b.faces), "(Si, Af)");
+    }
+    // the reference configurations are the same under both weights: coaxial faces, coplanar
+    // edges, the T (κ̂ = r̂ there)
+    let edge = Quat::from_axis_angle(DVec3::X, std::f64::consts::FRAC_PI_2);
+    for (qj, r) in [(id, DVec3::new(0.0, 0.0, 0.21)), (id, DVec3::new(2.01, 0.0, 0.0)), (edge, DVec3::new(0.0, 0.0, 1.431267040355189))] {
+        let (a, _) = eval(&centre, id, qj, r).unwrap();
+        let (b, _) = eval(&closest, id, qj, r).unwrap();
+        assert!((a.energy - b.energy).abs() <= 1e-12 * a.energy.abs(), "{} vs {}", a.energy, b.energy);
+    }
+    // Σ τ + x × F = 0: U depends on relative positions and orientations alone
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(29);
+    for _ in 0..200 {
+        let (qi, qj, r) = random_pair(&closest, &mut rng, -0.01, 0.25, false);
+        let xi = DVec3::new(rng.gen(), rng.gen(), rng.gen()) * 10.0;
+        let (t, _) = eval(&closest, qi, qj, r).unwrap();
+        let total = t.torque_i + t.torque_j + xi.cross(t.force_i) + (xi + r).cross(-t.force_i);
+        let scale = t.force_i.length() * (xi + r).length() + t.torque_i.length();
+        assert!(total.length() <= 1e-11 * scale, "Σ τ + x × F = {total:?}");
+        let g = random_quat(&mut rng);
+        let (a, b) = (energy(&closest, qi, qj, r), energy(&closest, g * qi, g * qj, g.to_mat() * r));
+        assert!((a - b).abs() <= 1e-10 * a.abs(), "{a} vs {b}");
+    }
+}
+
+#[test]
+fn closest_point_energy_is_continuous_when_a_platelet_passes_edge_on() {
+    // platelet j turned through c_j = n_j·κ̂ = 0 (where its face type switches) at a sideways
+    // offset, where κ̂ ≠ r̂
+    let c = clay(ClayParams { weights: WeightModel::ClosestPoint, ..preset_params("kaolinite-ph4") });
+    let r = DVec3::new(0.4, 0.0, 1.45);
+    let qj = |t: f64| Quat::from_axis_angle(DVec3::X, t);
+    let cj = |t: f64| c.full_site(0, qj(t)).n.dot(weight_direction(&c, Quat::IDENTITY, qj(t), r));
+    // bisect the tilt where c_j = 0 (n_j in the y–z plane, κ̂ has no y part: c_j = 0 at a
+    // tilt near π/2 that depends on the offset through κ̂)
+    let (mut lo, mut hi) = (1.2, 1.9);
+    assert!(cj(lo) * cj(hi) < 0.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if cj(lo) * cj(mid) <= 0.0 {
+            hi = mid
+        } else {
+            lo = mid
+        }
+    }
+    let t0 = 0.5 * (lo + hi);
+    let at = |eps: f64| energy(&c, Quat::IDENTITY, qj(t0 + eps), r);
+    // the difference across the switch shrinks with ε (linearly, as a smooth function's
+    // does); a jump in U would keep it near the jump's size
+    let jump = |eps: f64| (at(eps) - at(-eps)).abs();
+    let (j3, j5) = (jump(1e-3), jump(1e-5));
+    assert!(j3 > 0.0 && j5 <= 1.1e-2 * j3, "difference {j3:e} at ε = 1e-3, {j5:e} at 1e-5: not vanishing with ε");
 }
 
 #[test]

@@ -195,6 +195,7 @@ fn clay(c: &InteractionConfig, species: &[Species], upsilon: f64, mu: f64, a_exp
         radial,
         forces: c.forces.unwrap_or_default(),
         gap: c.gap.unwrap_or_default(),
+        weights: c.weights.unwrap_or_default(),
         h_assoc: c.h_assoc.unwrap_or(0.02),
     };
     let radii: Vec<DVec3> = species.iter().map(|s| s.radii).collect();

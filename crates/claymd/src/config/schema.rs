@@ -155,6 +155,9 @@ pub struct InteractionConfig {
     /// `berne-pechukas` (default) or `exact` gap (clay)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gap: Option<crate::interaction::clay::GapModel>,
+    /// `centre-line` (default, the paper's) or `closest-point` face weights (clay)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weights: Option<crate::interaction::clay::WeightModel>,
     /// gap up to which a pair counts as associated (µm; default 0.02 = 20 nm) (clay)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub h_assoc: Option<f64>,

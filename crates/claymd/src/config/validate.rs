@@ -39,6 +39,7 @@ fn validate_gay_berne(i: &InteractionConfig, p: &mut Problems) {
         ("domain_pair", !i.domain_pair.is_empty()),
         ("forces", i.forces.is_some()),
         ("gap", i.gap.is_some()),
+        ("weights", i.weights.is_some()),
         ("h_assoc", i.h_assoc.is_some()),
     ];
     for (key, given) in clay_only {
@@ -136,6 +137,14 @@ fn validate_clay_keys(i: &InteractionConfig, p: &mut Problems) {
     }
     if let Some(h) = i.h_assoc {
         p.range("interaction.h_assoc", h, 0.0, 10.0);
+    }
+    use crate::interaction::clay::{ForceModel, WeightModel};
+    if i.forces == Some(ForceModel::Reference) && i.weights == Some(WeightModel::ClosestPoint) {
+        p.push(
+            "interaction.weights",
+            "\"closest-point\"",
+            "needs forces = \"exact\": the reference force model is the reference code's, for centre-line weights",
+        );
     }
 }
 

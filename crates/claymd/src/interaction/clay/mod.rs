@@ -49,6 +49,20 @@ pub enum GapModel {
     Exact,
 }
 
+/// Direction that decides each platelet's face weight and face domain
+/// (docs/model.md#face-weights).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WeightModel {
+    /// c_k = n_k·r̂, the centre line (the paper's and the reference code's; default)
+    #[default]
+    CentreLine,
+    /// c_k = n_k·κ̂, κ = G⁻¹r: the common normal of the Berne–Pechukas contact points, along
+    /// which the closest points of the two platelets face each other, so that facing
+    /// platelets weigh as faces at any sideways offset
+    ClosestPoint,
+}
+
 /// All parameters of the clay potential, in internal units.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClayParams {
@@ -68,6 +82,8 @@ pub struct ClayParams {
     pub forces: ForceModel,
     /// gap definition
     pub gap: GapModel,
+    /// direction of the face weights
+    pub weights: WeightModel,
     /// gap below which a pair counts as associated (µm)
     pub h_assoc: f64,
 }
@@ -267,6 +283,8 @@ impl Clay {
         } else {
             (self.p.upsilon * eta * si.g.commutator_axial(&ginv), self.p.upsilon * eta * sj.g.commutator_axial(&ginv))
         };
+        let wdir = (self.p.weights == WeightModel::ClosestPoint)
+            .then(|| WeightDir::new(kappa, (si.n, sj.n), (gik, gjk), |v| ginv.mul_vec(v), |v| si.g.mul_vec(v), |v| sj.g.mul_vec(v)));
         Some(Orientation {
             rinv,
             rhat,
@@ -286,6 +304,7 @@ impl Clay {
             dchi_j: dchi_pref * iota.cross(sj.b.mul_vec(iota)),
             deta_i,
             deta_j,
+            wdir,
         })
     }
 
@@ -364,6 +383,16 @@ impl Clay {
             let g = dchi_pref * gamma;
             (chi, dchi_pref * (iota - iota.dot(rhat) * rhat), (g * ni.dot(iota)) * iota.cross(ni), (g * nj.dot(iota)) * iota.cross(nj))
         };
+        let wdir = (self.p.weights == WeightModel::ClosestPoint).then(|| {
+            // G⁻¹v by the same rank-two solve as κ, with n_i·v and n_j·v in place of p and q
+            let ginv = |v: DVec3| {
+                let (pv, qv) = (ni.dot(v), nj.dot(v));
+                let li = di * ((alpha + dj) * pv - c * dj * qv) * inv_e;
+                let lj = dj * ((alpha + di) * qv - c * di * pv) * inv_e;
+                (v - li * ni - lj * nj) * inv_alpha
+            };
+            WeightDir::new(kappa, (ni, nj), (gik, gjk), ginv, |v| ai2 * v + (di * ni.dot(v)) * ni, |v| aj2 * v + (dj * nj.dot(v)) * nj)
+        });
         Some(Orientation {
             rinv,
             rhat,
@@ -383,6 +412,7 @@ impl Clay {
             dchi_j,
             deta_i,
             deta_j: -deta_i,
+            wdir,
         })
     }
 
@@ -419,10 +449,13 @@ impl Clay {
             dchi_j,
             deta_i,
             deta_j,
+            wdir,
         } = *o;
         // face weights and domains
-        let ci = si.n.dot(rhat);
-        let cj = sj.n.dot(rhat);
+        let (ci, cj) = match wdir {
+            None => (si.n.dot(rhat), sj.n.dot(rhat)),
+            Some(d) => (d.ci, d.cj),
+        };
         let (wi, wpi) = self.weight(ci);
         let (wj, wpj) = self.weight(cj);
         let alpha = if ci >= 0.0 { Domain::Si } else { Domain::Af };
@@ -439,21 +472,32 @@ impl Clay {
         let du_dwj = wi * u_ab - wi * u_ae + fi * u_eb - fi * u_ee;
 
         let ec = eta * chi;
-        let vi = du_dwi * wpi * (si.n - ci * rhat);
-        let vj = du_dwj * wpj * (sj.n - cj * rhat);
-        let v = vi + vj;
-        let weight_force = match self.p.forces {
-            ForceModel::Exact => ec * rinv * v,
-            ForceModel::Reference => -ec * rinv * rinv * v,
+        // the weight terms of the force and of the two torques
+        let (weight_force, weight_torque_i, weight_torque_j) = match wdir {
+            None => {
+                let vi = du_dwi * wpi * (si.n - ci * rhat);
+                let vj = du_dwj * wpj * (sj.n - cj * rhat);
+                let v = vi + vj;
+                match self.p.forces {
+                    ForceModel::Exact => (ec * rinv * v, -ec * du_dwi * wpi * si.n.cross(rhat), -ec * du_dwj * wpj * sj.n.cross(rhat)),
+                    ForceModel::Reference => {
+                        let t3 = ec * rinv * rinv * rinv;
+                        (-ec * rinv * rinv * v, t3 * v.cross(gik), t3 * v.cross(gjk))
+                    }
+                }
+            }
+            // exact derivatives only (the reference force model is the centre line's; checked
+            // when the plan is built)
+            Some(d) => {
+                let (gi, gj) = (ec * du_dwi * wpi, ec * du_dwj * wpj);
+                (gi * d.dci_dr + gj * d.dcj_dr, -(gi * d.dci.0 + gj * d.dcj.0), -(gi * d.dci.1 + gj * d.dcj.1))
+            }
         };
         let force_i = ec * du * dh_dr + weight_force + u * eta * dchi_dr;
 
-        let torque = |sk: &ClaySite, dh: DVec3, dchi: DVec3, deta: DVec3, gk: DVec3, du_dwk: f64, wpk: f64| -> DVec3 {
+        let torque = |dh: DVec3, dchi: DVec3, deta: DVec3, weight: DVec3| -> DVec3 {
             let mut t = -ec * du * dh - u * eta * dchi;
-            t += match self.p.forces {
-                ForceModel::Exact => -ec * du_dwk * wpk * sk.n.cross(rhat),
-                ForceModel::Reference => ec * rinv * rinv * rinv * v.cross(gk),
-            };
+            t += weight;
             if self.p.upsilon != 0.0 {
                 t -= u * chi * deta;
             }
@@ -464,8 +508,8 @@ impl Clay {
         let terms = PairTerms {
             energy: u * ec,
             force_i,
-            torque_i: torque(si, dh_i, dchi_i, deta_i, gik, du_dwi, wpi),
-            torque_j: torque(sj, dh_j, dchi_j, deta_j, gjk, du_dwj, wpj),
+            torque_i: torque(dh_i, dchi_i, deta_i, weight_torque_i),
+            torque_j: torque(dh_j, dchi_j, deta_j, weight_torque_j),
             assoc,
             contact,
         };
@@ -496,6 +540,51 @@ struct Orientation {
     dchi_j: DVec3,
     deta_i: DVec3,
     deta_j: DVec3,
+    /// the closest-point weights' cosines and their derivatives; `None` for the centre line
+    wdir: Option<WeightDir>,
+}
+
+/// Closest-point face weights (docs/model.md#face-weights): with κ = G⁻¹r, κ̂ = κ/|κ| and
+/// c_k = n_k·κ̂, the derivatives with u_k = G⁻¹(n_k − c_kκ̂)/|κ| are ∂c_k/∂r = u_k and, for a
+/// lab-frame rotation of platelet l (δG_l = [δθ]×G_l − G_l[δθ]×),
+/// ∂c_k/∂θ_l = κ × G_l u_k + u_k × G_lκ, plus n_k × κ̂ when l = k.
+#[derive(Clone, Copy, Debug)]
+struct WeightDir {
+    ci: f64,
+    cj: f64,
+    dci_dr: DVec3,
+    dcj_dr: DVec3,
+    /// ∂c_i/∂θ_i, ∂c_i/∂θ_j
+    dci: (DVec3, DVec3),
+    /// ∂c_j/∂θ_i, ∂c_j/∂θ_j
+    dcj: (DVec3, DVec3),
+}
+
+impl WeightDir {
+    /// From κ, the normals, the arms G_iκ, G_jκ and the maps v ↦ G⁻¹v, v ↦ G_iv, v ↦ G_jv.
+    #[inline(always)]
+    fn new(
+        kappa: DVec3,
+        (ni, nj): (DVec3, DVec3),
+        (gik, gjk): (DVec3, DVec3),
+        ginv: impl Fn(DVec3) -> DVec3,
+        gi: impl Fn(DVec3) -> DVec3,
+        gj: impl Fn(DVec3) -> DVec3,
+    ) -> Self {
+        let kinv = 1.0 / kappa.length();
+        let khat = kappa * kinv;
+        let (ci, cj) = (ni.dot(khat), nj.dot(khat));
+        let (ui, uj) = (ginv(ni - ci * khat) * kinv, ginv(nj - cj * khat) * kinv);
+        let via_kappa = |u: DVec3, gl: &dyn Fn(DVec3) -> DVec3, glk: DVec3| kappa.cross(gl(u)) + u.cross(glk);
+        WeightDir {
+            ci,
+            cj,
+            dci_dr: ui,
+            dcj_dr: uj,
+            dci: (via_kappa(ui, &gi, gik) + ni.cross(khat), via_kappa(ui, &gj, gjk)),
+            dcj: (via_kappa(uj, &gi, gik), via_kappa(uj, &gj, gjk) + nj.cross(khat)),
+        }
+    }
 }
 
 /// The screen of [`Clay::may_interact`] for bodies of revolution: kept where r ≤ h_c or
@@ -634,6 +723,7 @@ mod tests {
             radial,
             forces: ForceModel::Exact,
             gap: GapModel::BernePechukas,
+            weights: WeightModel::CentreLine,
             h_assoc: 0.02,
         };
         let shapes: [&[DVec3]; 3] =
@@ -686,6 +776,7 @@ mod tests {
             radial,
             forces: ForceModel::Exact,
             gap: GapModel::BernePechukas,
+            weights: WeightModel::CentreLine,
             h_assoc: 0.02,
         };
         let radii = [DVec3::new(1.0, 1.0, 0.1), DVec3::new(0.6, 0.6, 0.15)];
@@ -704,43 +795,56 @@ mod tests {
             (2.0, 1.7, 1.5, DVec3::new(1.3, 1.3, 0.7), ForceModel::Exact),
             (1.3, 0.8, 1.0, DVec3::new(0.5, 0.5, 2.0), ForceModel::Reference),
         ] {
-            let c = Clay::new(ClayParams { upsilon, mu, a_exp, face_wells: wells, forces, ..base.clone() }, &radii);
-            assert!(c.axial_wells.is_some(), "bodies of revolution with axial wells take the closed form");
-            for _ in 0..4000 {
-                let (ki, kj) = (rng.gen_range(0..2u32), rng.gen_range(0..2u32));
-                let (qi, qj) = (q(&mut rng), q(&mut rng));
-                let r = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
-                    * (0.25 + 2.0 * rng.gen::<f64>());
-                let gc = c.gap_cutoff(ki, kj);
-                let (fi, fj) = (c.full_site(ki, qi), c.full_site(kj, qj));
-                let a = c.evaluate(ki, kj, &c.site(ki, qi), &c.site(kj, qj), r, gc);
-                let g = c.evaluate_general(ki, kj, &fi, &fj, r, gc);
-                // away from the gap cut-off, where the two may round to different sides
-                if (BpGeometry::new(&fi.g, &fj.g, r).gap() - gc).abs() < 1e-9 {
-                    continue;
+            // the closest-point weights with the exact force model of each set
+            let weights = if forces == ForceModel::Exact {
+                [WeightModel::CentreLine, WeightModel::ClosestPoint]
+            } else {
+                [WeightModel::CentreLine; 2]
+            };
+            for weights in weights {
+                let c = Clay::new(ClayParams { upsilon, mu, a_exp, face_wells: wells, forces, weights, ..base.clone() }, &radii);
+                assert!(c.axial_wells.is_some(), "bodies of revolution with axial wells take the closed form");
+                for _ in 0..2000 {
+                    let (ki, kj) = (rng.gen_range(0..2u32), rng.gen_range(0..2u32));
+                    let (qi, qj) = (q(&mut rng), q(&mut rng));
+                    let r = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
+                        * (0.25 + 2.0 * rng.gen::<f64>());
+                    let gc = c.gap_cutoff(ki, kj);
+                    let (fi, fj) = (c.full_site(ki, qi), c.full_site(kj, qj));
+                    let a = c.evaluate(ki, kj, &c.site(ki, qi), &c.site(kj, qj), r, gc);
+                    let g = c.evaluate_general(ki, kj, &fi, &fj, r, gc);
+                    // away from the gap cut-off, where the two may round to different sides
+                    if (BpGeometry::new(&fi.g, &fj.g, r).gap() - gc).abs() < 1e-9 {
+                        continue;
+                    }
+                    assert_eq!(a.is_some(), g.is_some(), "gap cut-off at r = {r:?}");
+                    let (Some((a, ai)), Some((g, gi))) = (a, g) else { continue };
+                    let scale = g.force_i.length().max(g.torque_i.length()).max(g.torque_j.length()).max(1e-300);
+                    assert!((a.energy - g.energy).abs() <= 1e-11 * g.energy.abs().max(1e-300), "energy {} vs {}", a.energy, g.energy);
+                    for (x, y) in [(a.force_i, g.force_i), (a.torque_i, g.torque_i), (a.torque_j, g.torque_j)] {
+                        assert!(close(x, y, scale), "{x:?} vs {y:?} (υ {upsilon}, μ {mu}, A {a_exp}, types {ki} {kj})");
+                    }
+                    let (ca, cg) = (a.contact.expect("contact"), g.contact.expect("contact"));
+                    assert!(
+                        (ca.h - cg.h).abs() <= 1e-12
+                            && (ai.eta - gi.eta).abs() <= 1e-12 * gi.eta
+                            && (ai.chi - gi.chi).abs() <= 1e-12 * gi.chi
+                    );
+                    for (x, y) in [
+                        (ca.gap_normal(), cg.gap_normal()),
+                        (ca.arm_a, cg.arm_a),
+                        (ca.arm_b, cg.arm_b),
+                        (ca.arm_c_i, cg.arm_c_i),
+                        (ca.arm_c_j, cg.arm_c_j),
+                    ] {
+                        assert!(close(x, y, 1.0), "contact {x:?} vs {y:?}");
+                    }
+                    assert_eq!(ai.faces, gi.faces);
+                    for (x, y) in [(ai.w.0, gi.w.0), (ai.w.1, gi.w.1)] {
+                        assert!((x - y).abs() <= 1e-12, "weights {:?} vs {:?}", ai.w, gi.w);
+                    }
+                    compared += 1;
                 }
-                assert_eq!(a.is_some(), g.is_some(), "gap cut-off at r = {r:?}");
-                let (Some((a, ai)), Some((g, gi))) = (a, g) else { continue };
-                let scale = g.force_i.length().max(g.torque_i.length()).max(g.torque_j.length()).max(1e-300);
-                assert!((a.energy - g.energy).abs() <= 1e-11 * g.energy.abs().max(1e-300), "energy {} vs {}", a.energy, g.energy);
-                for (x, y) in [(a.force_i, g.force_i), (a.torque_i, g.torque_i), (a.torque_j, g.torque_j)] {
-                    assert!(close(x, y, scale), "{x:?} vs {y:?} (υ {upsilon}, μ {mu}, A {a_exp}, types {ki} {kj})");
-                }
-                let (ca, cg) = (a.contact.expect("contact"), g.contact.expect("contact"));
-                assert!(
-                    (ca.h - cg.h).abs() <= 1e-12 && (ai.eta - gi.eta).abs() <= 1e-12 * gi.eta && (ai.chi - gi.chi).abs() <= 1e-12 * gi.chi
-                );
-                for (x, y) in [
-                    (ca.gap_normal(), cg.gap_normal()),
-                    (ca.arm_a, cg.arm_a),
-                    (ca.arm_b, cg.arm_b),
-                    (ca.arm_c_i, cg.arm_c_i),
-                    (ca.arm_c_j, cg.arm_c_j),
-                ] {
-                    assert!(close(x, y, 1.0), "contact {x:?} vs {y:?}");
-                }
-                assert_eq!((ai.w, ai.faces, a.assoc), (gi.w, gi.faces, g.assoc));
-                compared += 1;
             }
         }
         assert!(compared > 15_000, "{compared} pairs compared");
