@@ -16,6 +16,7 @@ mod dlvo_cmd;
 mod gaps_plot;
 mod init;
 mod plot;
+mod potential_cmd;
 mod render;
 mod slurm;
 mod sweep;
@@ -89,6 +90,8 @@ enum Command {
     Dlvo(dlvo_cmd::DlvoArgs),
     /// Fit the clay potential's radial functions to DLVO and write a parameter file
     Calibrate(dlvo_cmd::CalibrateArgs),
+    /// The clay potential against DLVO for offset and tilted platelets, per gap model and weights
+    CheckPotential(potential_cmd::CheckPotentialArgs),
     /// Draw the microfabric: an x–z slab, platelets coloured by orientation
     Render(render::RenderArgs),
     /// Plot curves.csv of one or more runs: e–log σ'v, K0–σ'v, Φzz–log σ'v, unload–reload
@@ -341,6 +344,7 @@ fn real_main() -> Result<ExitCode, claymd::Error> {
         Command::Bench(args) => bench::run(args),
         Command::Dlvo(args) => dlvo_cmd::dlvo(args),
         Command::Calibrate(args) => dlvo_cmd::calibrate_cmd(args),
+        Command::CheckPotential(args) => potential_cmd::run(args),
         Command::Render(args) => render::run(args),
         Command::Init(args) => init::run(args),
         Command::Plot(args) => curves_plot::run(args),

@@ -331,6 +331,53 @@ fn dlvo_writes_curves_plot_and_extrema_table() {
 }
 
 #[test]
+fn check_potential_tabulates_offset_and_tilted_pairs_against_dlvo() {
+    let dir = temp_dir("check-potential");
+    let out = dir.to_str().unwrap();
+    let o = claymd(&["check-potential", "--ph", "8", "--offsets", "0,0.6", "--tilts-deg", "5", "--out", out], &repo());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("potential_barriers.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|&c| c == name).unwrap_or_else(|| panic!("no column {name}"));
+    let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(str::to_string).collect()).collect();
+    // 3 arrangements × 2 face pairs × (DLVO + 4 variants)
+    assert_eq!(rows.len(), 30);
+    let barrier = |arr: &str, x: &str, faces: &str, variant: &str| -> f64 {
+        let xcol = if arr == "offset" { col("offset_um") } else { col("tilt_deg") };
+        let r = rows
+            .iter()
+            .find(|r| r[col("arrangement")] == arr && r[xcol] == x && r[col("faces")] == faces && r[col("variant")] == variant)
+            .unwrap_or_else(|| panic!("no row {arr} {x} {faces} {variant}"));
+        r[col("u_max_kt")].parse().unwrap()
+    };
+    for faces in ["Af-Si", "Si-Si"] {
+        let dlvo = barrier("offset", "0", faces, "dlvo");
+        for v in ["berne-pechukas/centre-line", "berne-pechukas/closest-point", "exact/centre-line", "exact/closest-point"] {
+            // coaxial faces are the calibration's configuration: every variant has DLVO's barrier
+            let b = barrier("offset", "0", faces, v);
+            assert!((b - dlvo).abs() <= 1e-3 * dlvo, "{faces} {v}: coaxial barrier {b} vs DLVO {dlvo}");
+        }
+        // offset 0.6 µm: DLVO keeps its facing area (62 %), the centre-line weights a few per
+        // cent, the closest-point weights the whole coaxial barrier
+        let d = barrier("offset", "0.6", faces, "dlvo");
+        assert!((d / dlvo - 0.62).abs() < 0.01, "DLVO scales with the facing area: {d} / {dlvo}");
+        assert!(barrier("offset", "0.6", faces, "berne-pechukas/centre-line") < 0.05 * d);
+        let cp = barrier("offset", "0.6", faces, "exact/closest-point");
+        assert!(cp > d && cp < 1.7 * d, "{faces}: closest-point {cp} vs DLVO {d}");
+        // a 5° tilt: the flat plates keep a strip at the near rim, the model its coaxial barrier
+        assert!(barrier("tilt", "5", faces, "dlvo") < 0.1 * dlvo);
+    }
+    let png = std::fs::read(dir.join("potential_barriers_ph8.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("| offset 0.6 µm | 0.62 |"));
+    // pH values without a preset are refused, by name
+    let o = claymd(&["check-potential", "--ph", "6", "--out", out], &repo());
+    assert!(!o.status.success() && stderr(&o).contains("--ph 6: must be 4 or 8"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn calibrate_writes_parameters_that_a_run_uses_like_the_preset() {
     let dir = temp_dir("calibrate");
     let o = claymd(&["calibrate", "--ph", "4", "--out", dir.to_str().unwrap()], &repo());

@@ -3,6 +3,7 @@
 
 pub mod curves;
 pub mod microfabric;
+pub mod potential_survey;
 
 use crate::interaction::PairSums;
 use crate::math::{sym_eigen, DVec3, Sym3};
