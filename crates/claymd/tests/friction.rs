@@ -361,6 +361,12 @@ fn history_survives_neighbour_list_rebuilds() {
 /// apart in z (true gap 16 nm at 0.2 µm offset, 21 nm at 0.5 µm), the upper one sliding along
 /// x; the friction records of particle 2, with `friction.normal` set to `normal`, over `steps` steps.
 fn offset_slide(normal: &str, offset: f64, steps: usize) -> (Simulation, Vec<claymd::interaction::friction::TraceRecord>) {
+    offset_slide_with(normal, offset, steps, "magnitude")
+}
+
+/// Two parallel pH 8 platelets ≈ 15 nm apart, offset sideways by `offset` µm, the upper one
+/// sliding along x, with the friction normal and cap given; the trace of platelet 2's contact.
+fn offset_slide_with(normal: &str, offset: f64, steps: usize, cap: &str) -> (Simulation, Vec<claymd::interaction::friction::TraceRecord>) {
     static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let dir = std::env::temp_dir().join(format!("claymd-fric-offset-{}-{call}", std::process::id()));
@@ -369,7 +375,7 @@ fn offset_slide(normal: &str, offset: f64, steps: usize) -> (Simulation, Vec<cla
     let data = format!("offset platelets\n\n2 atoms\n2 ellipsoids\n1 atom types\n\n0 20 xlo xhi\n0 20 ylo yhi\n0 20 zlo zhi\n\nAtoms\n\n1 1 1 2.6 10 10 10\n2 1 1 2.6 {x2} 10 10.215\n\nEllipsoids\n\n1 2 2 0.2 1 0 0 0\n2 2 2 0.2 1 0 0 0\n\nVelocities\n\n1 0 0 0 0 0 0\n2 0.5 0 0 0 0 0\n");
     std::fs::write(dir.join("pair.data"), data).unwrap();
     let cfg = format!(
-        "[system]\ndata = \"pair.data\"\n[interaction]\nkind = \"clay\"\npreset = \"kaolinite-ph8\"\n[integrator]\ntimestep = 0.00001\n[neighbor]\nskin = 0.1\n[friction]\nmu = 0.5\nh_f = 0.2\nnormal = \"{normal}\"\n[output.trace]\nfile = \"t.csv\"\nid = 2\nevery = 1\n"
+        "[system]\ndata = \"pair.data\"\n[interaction]\nkind = \"clay\"\npreset = \"kaolinite-ph8\"\n[integrator]\ntimestep = 0.00001\n[neighbor]\nskin = 0.1\n[friction]\nmu = 0.5\nh_f = 0.2\nnormal = \"{normal}\"\ncap = \"{cap}\"\n[output.trace]\nfile = \"t.csv\"\nid = 2\nevery = 1\n"
     );
     let lc = claymd::config::LoadedConfig::from_str(&cfg, "<test>", &dir, "t", &[]).unwrap();
     let (plan, sys) = lc.prepare().unwrap();
@@ -526,4 +532,30 @@ fn spatial_reordering_carries_every_particle_and_spring_with_it() {
     }
     let (la, lb) = (a.ledger(), b.ledger());
     assert!(la.w_friction > 0.0 && (la.w_friction - lb.w_friction).abs() <= 1e-9 * la.w_friction, "{la:?} vs {lb:?}");
+}
+
+#[test]
+fn the_repulsive_cap_gives_attracting_pairs_no_friction_and_repelling_pairs_the_same() {
+    // pH 4, Si facing Af ≈ 30 nm apart: the pair attracts (F_n < 0). Under the magnitude cap
+    // μ|F_n| the slider resists the sliding; under the repulsive cap μ max(F_n, 0) it carries
+    // nothing, so the motion is bitwise that of μ = 0
+    let data = sliding_pair([1.0, 0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.0; 3], 10.23);
+    let mut magnitude = pair_config(&data, &[]);
+    let mut repulsive = pair_config(&data, &["friction.cap=\"repulsive\""]);
+    let mut free = pair_config(&data, &["friction.mu=0.0"]);
+    for _ in 0..300 {
+        magnitude.step().unwrap();
+        repulsive.step().unwrap();
+        free.step().unwrap();
+        let p = &repulsive.system().particles;
+        let r = p.x[1] - p.x[0];
+        assert!(p.f[0].dot(r) > 0.0, "the pair attracts throughout");
+    }
+    assert!(repulsive.thermo().contacts > 0 && magnitude.ledger().w_friction > 0.0, "a frictional contact");
+    assert!(repulsive.system() == free.system(), "an attracting pair slides freely under the repulsive cap");
+    assert!(magnitude.system() != free.system(), "and is held by the magnitude cap");
+    // pH 8 faces (repulsive) offset and sliding: the two caps are the same law there
+    let (a, ra) = offset_slide_with("centre-line", 0.2, 100, "magnitude");
+    let (b, rb) = offset_slide_with("centre-line", 0.2, 100, "repulsive");
+    assert!(ra.iter().all(|r| r.f_t.length() > 0.0) && ra == rb && a.system() == b.system());
 }

@@ -272,6 +272,7 @@ fn friction_law(f: Option<&FrictionConfig>, path: &str, config: &Config, species
         affine_slip: f.affine_slip,
         contact_point: f.contact_point,
         normal: f.normal,
+        cap: f.cap,
         m_eff: m_eff.collect(),
     })
 }

@@ -230,6 +230,9 @@ pub struct FrictionConfig {
     /// contact normal: `centre-line` (default, the reference code) or `gap-gradient`
     #[serde(default)]
     pub normal: crate::interaction::friction::FrictionNormal,
+    /// Coulomb limit: `magnitude` (default, μ|F_n|) or `repulsive` (μ max(F_n, 0))
+    #[serde(default)]
+    pub cap: crate::interaction::friction::FrictionCap,
     /// per-type-pair overrides
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub pair: Vec<FrictionPairConfig>,

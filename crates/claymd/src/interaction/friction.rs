@@ -4,7 +4,7 @@
 //! Per contact the tangential spring ξ is carried from step to step; each step it is brought
 //! into the current tangent plane, incremented by v_t Δt, and the trial force
 //! F_t = −(k_t ξ + m_eff γ_t v_t) is capped at μ|F_n| (F_n: the normal component of the
-//! conservative pair force). On slip ξ is reset so that the spring carries the capped force:
+//! conservative pair force), or at μ max(F_n, 0) with [`FrictionCap::Repulsive`]. On slip ξ is reset so that the spring carries the capped force:
 //! ξ = −(F_t,capped + m_eff γ_t v_t)/k_t. Dissipated energy (slip, damping, spring energy lost
 //! by projection or erasure) is accumulated for the energy ledger.
 
@@ -49,6 +49,19 @@ pub enum FrictionNormal {
     /// the unit gradient of the gap, ∂h/∂r / |∂h/∂r| (with `gap = "exact"`: the exact contact
     /// normal ν): normal to both surfaces where they face each other
     GapGradient,
+}
+
+/// The Coulomb limit of the slider ([model: friction](../../../docs/model.md#friction)).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FrictionCap {
+    /// μ|F_n|, whichever the sign of F_n: an attracting pair resists sliding as hard as one
+    /// pressed together with the same force (the reference code's `abs(F·r̂)`; default)
+    #[default]
+    Magnitude,
+    /// μ max(F_n, 0) with F_n > 0 repulsive: only compression gives frictional strength, an
+    /// attracting pair slides freely
+    Repulsive,
 }
 
 /// Outcome of one slider update.
@@ -214,6 +227,8 @@ pub struct Friction {
     pub contact_point: ContactPoint,
     /// which vector is the contact normal
     pub normal: FrictionNormal,
+    /// the Coulomb limit
+    pub cap: FrictionCap,
     /// reduced masses m_i m_j/(m_i + m_j) per type pair (pg)
     pub m_eff: Vec<f64>,
 }

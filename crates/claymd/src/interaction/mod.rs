@@ -270,7 +270,11 @@ fn apply_friction(
     }
     let v_t = v_rel - v_rel.dot(n) * n;
     let m_eff = fs.friction.m_eff[p.kind[i] as usize * fs.friction.ntypes + p.kind[j] as usize];
-    let f_crit = law.mu * t.force_i.dot(n).abs();
+    // F_n = −F_i·n is the normal force, repulsive positive (n points from i to j)
+    let f_crit = match fs.friction.cap {
+        friction::FrictionCap::Magnitude => law.mu * t.force_i.dot(n).abs(),
+        friction::FrictionCap::Repulsive => law.mu * (-t.force_i.dot(n)).max(0.0),
+    };
     let cons_force = t.force_i;
     let s = friction::slider(&mut hist.xi, n, v_t, f_crit, law.k_t, m_eff * law.gamma_t, fs.dt, fs.friction.update, fs.increment);
     t.force_i += s.force;
