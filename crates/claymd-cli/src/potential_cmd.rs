@@ -193,8 +193,7 @@ fn figure(path: &Path, ph: f64, curves: &[Curve], kt: f64) -> Result<(), claymd:
             let offset = k % 2 == 0;
             // the coaxial pair is both the offset's and the tilt's zero
             let x_of = |a: Arrangement| match a {
-                Arrangement::Offset(s) if offset => Some(s),
-                Arrangement::Offset(s) if s == 0.0 => Some(0.0),
+                Arrangement::Offset(s) if offset || s == 0.0 => Some(s),
                 Arrangement::Tilt(t) if !offset => Some(t.to_degrees()),
                 _ => None,
             };
