@@ -73,12 +73,17 @@ fn staged_config(extra: &[&str]) -> (std::path::PathBuf, claymd::config::LoadedC
 
 /// The schedule on 3 × 3 columns of `per_col` platelets (L_z = 0.25 µm × per_col).
 fn staged_columns(per_col: usize, extra: &[&str]) -> (std::path::PathBuf, claymd::config::LoadedConfig) {
+    staged_grid(3, per_col, extra)
+}
+
+/// The schedule on `cols` × `cols` columns of `per_col` platelets.
+fn staged_grid(cols: usize, per_col: usize, extra: &[&str]) -> (std::path::PathBuf, claymd::config::LoadedConfig) {
     static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let dir = std::env::temp_dir().join(format!("claymd-stages-{}-{call}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let sys = claymd::bench::clay_columns(3, per_col, 99);
+    let sys = claymd::bench::clay_columns(cols, per_col, 99);
     std::fs::write(dir.join("columns.data"), claymd::io::lammps_data::write(&sys, "columns")).unwrap();
     let cfg = format!(
         "{}\n[control]\nmode = \"none\"\ntarget_kpa = 1.0\ninertial_number = 0.05\n[thermostat]\nkind = \"langevin\"\nrandom = false\ndamp_trans = 0.01\ndamp_rot = 0.01\n{}",
@@ -427,4 +432,59 @@ fn a_fire_target_under_tension_is_handed_to_fire_box() {
     let (reason, st, _) = run_at("kaolinite-ph8", "fire-box");
     assert_eq!((reason, st.target), (StopReason::BudgetSpent, 0), "stopped inside the isotropic target");
     assert!(!st.quasi_static.boxed && st.quasi_static.increments > 0, "pH 8 handed over: {:?}", st.quasi_static);
+}
+
+/// The normal stresses (pxx, pyy, pzz) and `converged` of the isotropic target's row
+/// (stage 2 in `curves.csv`).
+fn isotropic_row(path: &std::path::Path) -> ([f64; 3], f64) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|&h| h == name).unwrap();
+    let row: Vec<f64> = lines.next().unwrap().split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect();
+    assert_eq!(row[col("stage")], 2.0);
+    ([row[col("pxx")], row[col("pyy")], row[col("pzz")]], row[col("converged")])
+}
+
+#[test]
+fn an_each_axis_isotropic_target_ends_with_every_normal_stress_at_the_target() {
+    use std::sync::atomic::AtomicBool;
+    // 4 × 4 columns of stacked platelets: σ_zz = 0.14 kPa, σ_xx, σ_yy ≈ 0.001 kPa at the
+    // start. Servoed on the mean, the relaxed state at p' = 0.047 kPa keeps normal stresses
+    // more than twice the tolerance from it; servoed on each axis, every one comes within the 1 % tolerance (the
+    // columns tilt and interleave as x, y close in by ≈ 25 %, so the sample is 8.2 µm wide)
+    let target = 0.047;
+    let run = |relax: &str, servo: &str| {
+        let mut o = fire_overrides(relax, 300_000, &[&format!("stage[1].servo=\"{servo}\""), "stage[2].targets_kpa=[0.1]"]);
+        // the oedometer stage as the columns' schedule has it (a short dynamics stage)
+        o.retain(|s| !s.starts_with("stage[2]") || s.contains("targets"));
+        let o: Vec<&str> = o.iter().map(String::as_str).collect();
+        let t0 = std::time::Instant::now();
+        let (dir, lc) = staged_grid(4, 24, &o);
+        let prov = claymd::io::provenance::Provenance::default();
+        let mut d = lc.start(&dir.join("a"), false, &prov).unwrap();
+        let l0 = d.sim().system().domain.len;
+        d.run(&AtomicBool::new(false), &mut |_, _| {}).unwrap();
+        let (p, converged) = isotropic_row(&dir.join("a/curves.csv"));
+        let l = RunState::read(&dir.join("a/checkpoint.bin")).unwrap().system.domain.len;
+        let _ = std::fs::remove_dir_all(&dir);
+        eprintln!(
+            "{relax}, servo {servo}: σ_aa = {p:?} kPa, converged {converged}, L/L0 = {:?}, {:.0} s",
+            l / l0,
+            t0.elapsed().as_secs_f64()
+        );
+        (p, converged, l / l0)
+    };
+    use claymd::protocol::RunState;
+    let off = |p: [f64; 3]| p.iter().map(|s| (s - target).abs() / target).fold(0.0, f64::max);
+    for relax in ["fire-box", "fire"] {
+        let (p, converged, strain) = run(relax, "each-axis");
+        assert_eq!(converged, 1.0, "{relax}: converged");
+        assert!(off(p) <= 0.01, "{relax}, each axis: σ_aa = {p:?}");
+        assert!((strain.x - strain.z).abs() > 1e-4, "{relax}: the axes strained differently ({strain:?})");
+    }
+    // the mean servo, by fire-box (measured: 3–4 % off; only the mean is at the target)
+    let (p, converged, _) = run("fire-box", "mean");
+    assert_eq!(converged, 1.0, "converged on the mean");
+    assert!(off(p) > 0.02, "mean: σ_aa = {p:?} should be anisotropic");
 }

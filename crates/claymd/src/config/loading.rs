@@ -95,6 +95,22 @@ pub struct StageConfig {
     /// friction during this stage (replaces `[friction]`; `{ mu = 0.0, h_f = … }` to switch it off)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction: Option<FrictionConfig>,
+    /// `isotropic` only: what the box is servoed on, the mean stress p' (`mean`) or every
+    /// normal stress on its own (`each-axis`)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub servo: Option<IsotropicServo>,
+}
+
+/// What an isotropic stage servoes the box on (docs/config.md#stage).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IsotropicServo {
+    /// the three axes together on p' = tr σ/3: the other normal stresses may differ from it
+    #[default]
+    Mean,
+    /// each axis on its own normal stress σ_aa, the target met when every one is within
+    /// tolerance
+    EachAxis,
 }
 
 fn default_force_ratio() -> f64 {

@@ -353,7 +353,10 @@ pub(super) fn targets(c: &Config, system: &System) -> Vec<Target> {
     for (n, st) in c.stage.iter().enumerate() {
         let (mode, list) = match (st.kind, st.p_kpa) {
             (StageKind::Prepare, _) => continue,
-            (StageKind::Isotropic, Some(p)) => (ControlMode::Isotropic, vec![p]),
+            (StageKind::Isotropic, Some(p)) => match st.servo.unwrap_or_default() {
+                super::loading::IsotropicServo::Mean => (ControlMode::Isotropic, vec![p]),
+                super::loading::IsotropicServo::EachAxis => (ControlMode::IsotropicEachAxis, vec![p]),
+            },
             (StageKind::Isotropic, None) => continue,
             (StageKind::Oedometer, _) => (ControlMode::Oedometer, st.targets()),
         };

@@ -255,6 +255,9 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
                 }
             }
         }
+        if st.servo.is_some() && st.kind != StageKind::Isotropic {
+            p.push(format!("{base}.servo"), "(given)", "only for kind = \"isotropic\" (an oedometer servoes σ_zz alone)");
+        }
         if !(st.tolerance.is_finite() && st.tolerance > 0.0 && st.tolerance < 1.0) {
             p.push(format!("{base}.tolerance"), st.tolerance, "must be in (0, 1)");
         }

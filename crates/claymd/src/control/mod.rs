@@ -8,6 +8,9 @@
 //! J = ε̇ ζ/(σ_ref d) ≤ J_max with ζ the drag coefficient of the damping applied (ε̇_max =
 //! J_max σ_ref d/ζ; docs/model.md#quasi-static-loading) and an absolute cap per step.
 //! `isotropic` strains all three axes by the same ε̇ on the mean stress p' = tr σ/3;
+//! `isotropic-each-axis` strains each axis a on its own normal stress σ_aa, so that every
+//! normal stress, not only their mean, comes to the target (its measured stress is the
+//! normal stress farthest from the target, which a target judges);
 //! `oedometer` (one-dimensional loading) strains only z on σ'_v = σ_zz, with L_x and L_y
 //! held exactly (zero lateral strain). Positions are remapped affinely about the box centre;
 //! velocities stay peculiar, so damping and friction see no affine streaming.
@@ -26,6 +29,8 @@ pub enum ControlMode {
     None,
     /// all three lengths, on p' = tr σ/3
     Isotropic,
+    /// each of the three lengths on its own normal stress σ_aa
+    IsotropicEachAxis,
     /// L_z only, on σ'_v = σ_zz; L_x, L_y fixed
     Oedometer,
 }
@@ -65,11 +70,13 @@ pub struct ServoStep {
 }
 
 impl StressServo {
-    /// The controlled stress (p' or σ_zz) from the symmetric stress diagonal.
+    /// The controlled stress (p', σ_zz, or for `isotropic-each-axis` the normal stress
+    /// farthest from the target) from the symmetric stress diagonal.
     pub fn measured(&self, diag: DVec3) -> f64 {
         match self.mode {
             ControlMode::None => 0.0,
             ControlMode::Isotropic => (diag.x + diag.y + diag.z) / 3.0,
+            ControlMode::IsotropicEachAxis => farthest(diag, self.target),
             ControlMode::Oedometer => diag.z,
         }
     }
@@ -85,18 +92,62 @@ impl StressServo {
         if self.drag > 0.0 {
             rate_max = rate_max.min(self.viscous_number * sref * self.diameter / self.drag);
         }
-        let rate = rate_max * ((sigma - self.target) / (self.band * sref)).clamp(-1.0, 1.0);
+        let rate_of = |sigma: f64| rate_max * ((sigma - self.target) / (self.band * sref)).clamp(-1.0, 1.0);
+        let rate = rate_of(sigma);
         let strain_rate = match self.mode {
             ControlMode::Isotropic => DVec3::splat(rate),
+            ControlMode::IsotropicEachAxis => DVec3::new(rate_of(diag.x), rate_of(diag.y), rate_of(diag.z)),
             _ => DVec3::new(0.0, 0.0, rate),
         };
         ServoStep { strain_rate, inertial_number: rate.abs() * (self.mass / (sigma.abs().max(sref) * self.diameter)).sqrt() }
     }
 }
 
+/// The component of `diag` farthest from `target` (the first of equals).
+pub fn farthest(diag: DVec3, target: f64) -> f64 {
+    let mut worst = diag.x;
+    for s in [diag.y, diag.z] {
+        if (s - target).abs() > (worst - target).abs() {
+            worst = s;
+        }
+    }
+    worst
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_axis_servo_strains_every_axis_on_its_own_stress() {
+        let s = StressServo {
+            mode: ControlMode::IsotropicEachAxis,
+            target: 10.0,
+            inertial_number: 1e-3,
+            viscous_number: 1e-3,
+            drag: 0.0,
+            max_strain_per_step: 1e-5,
+            stress_floor: 0.1,
+            diameter: 2.0,
+            mass: 1.09,
+            band: 1.0,
+        };
+        // x below the target (compress), y at it, z above it (extend)
+        let d = DVec3::new(5.0, 10.0, 14.0);
+        let r = s.step(d, 1e-5).strain_rate;
+        assert!(r.x < 0.0 && r.y == 0.0 && r.z > 0.0, "{r:?}");
+        // each axis as the one-axis servo would strain it on its own stress
+        let one = StressServo { mode: ControlMode::Oedometer, ..s.clone() };
+        for (k, sigma) in [(0, 5.0), (2, 14.0)] {
+            assert_eq!(r[k], one.step(DVec3::new(0.0, 0.0, sigma), 1e-5).strain_rate.z);
+        }
+        // the measured stress is the one farthest from the target, so a target is met only
+        // when every normal stress is within its tolerance
+        assert_eq!(s.measured(d), 5.0);
+        assert_eq!(s.measured(DVec3::new(10.1, 9.95, 10.05)), 10.1);
+        let mean = StressServo { mode: ControlMode::Isotropic, ..s };
+        assert_eq!(mean.measured(d), 29.0 / 3.0);
+    }
 
     #[test]
     fn servo_compresses_below_target_expands_above_and_respects_caps() {

@@ -109,6 +109,9 @@ pub struct FireState {
     /// `relax = "fire-box"`: the pseudo-velocity of the box's log strain ẋ (1/µs) of the
     /// controlled axes
     pub box_v: f64,
+    /// `relax = "fire-box"` on each axis: the pseudo-velocities of the three log strains ẋ_a
+    /// (1/µs)
+    pub box_v_axes: crate::math::DVec3,
     /// the step the last iteration actually took (µs): Δt, or less where `dmax` cut it; the
     /// half step back of a restart undoes half of it
     pub last_step: f64,
@@ -129,6 +132,7 @@ impl FireState {
             alpha: params.alpha0,
             iteration: 0,
             box_v: 0.0,
+            box_v_axes: crate::math::DVec3::ZERO,
             last_step: 0.0,
             scale: Vec::new(),
             downhill: 0,

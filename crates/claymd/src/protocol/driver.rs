@@ -503,11 +503,11 @@ impl Driver {
 /// The box coordinate of a `fire-box` target: the axes its mode controls, and its stress.
 fn box_dof(tg: &Target) -> Option<BoxDof> {
     let axes = match tg.mode {
-        ControlMode::Isotropic => DVec3::ONE,
+        ControlMode::Isotropic | ControlMode::IsotropicEachAxis => DVec3::ONE,
         ControlMode::Oedometer => DVec3::Z,
         ControlMode::None => return None,
     };
-    Some(BoxDof { axes, target: tg.target })
+    Some(BoxDof { axes, target: tg.target, each_axis: tg.mode == ControlMode::IsotropicEachAxis })
 }
 
 /// Judge a step of a `fire-box` target: one relaxation of the particles and the box
@@ -591,13 +591,23 @@ fn fire_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: FireIt
     }
     if !within(means.stress) {
         let l = sim.system().domain.len;
-        let (x, axes) = match tg.mode {
-            ControlMode::Isotropic => ((l.x * l.y * l.z).ln() / 3.0, DVec3::ONE),
-            _ => (l.z.ln(), DVec3::Z),
-        };
         let bracket = tg.on_tension == OnTension::Bracket;
-        let eps = st.quasi_static.next_increment(x, means.stress, tg.target, tg.strain_increment, bracket);
-        sim.strain_box(eps * axes)?;
+        let eps = match tg.mode {
+            ControlMode::Isotropic => {
+                DVec3::ONE
+                    * st.quasi_static.next_increment((l.x * l.y * l.z).ln() / 3.0, means.stress, tg.target, tg.strain_increment, bracket)
+            }
+            ControlMode::IsotropicEachAxis => {
+                // the volumetric secant on the mean stress, then each axis by its own stress
+                // with the same stiffness (docs/model.md#quasi-static-loading)
+                let d = sim.stress_diag();
+                let mean = (d.x + d.y + d.z) / 3.0;
+                let vol = st.quasi_static.next_increment((l.x * l.y * l.z).ln() / 3.0, mean, tg.target, tg.strain_increment, bracket);
+                st.quasi_static.each_axis(d, tg.target, vol, tg.strain_increment)
+            }
+            _ => DVec3::Z * st.quasi_static.next_increment(l.z.ln(), means.stress, tg.target, tg.strain_increment, bracket),
+        };
+        sim.strain_box(eps)?;
     }
     Ok(st.budget(tg, means))
 }

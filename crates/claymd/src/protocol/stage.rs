@@ -323,10 +323,41 @@ impl QuasiStatic {
     }
 }
 
+impl QuasiStatic {
+    /// The increment per axis of an `isotropic-each-axis` target: the volumetric strain
+    /// `vol` of [`QuasiStatic::next_increment`] on the mean stress σ̄, plus for each axis the
+    /// deviatoric part (σ_aa − σ̄)/(k max(σ̄, σ_t)) with the secant stiffness k of the
+    /// volumetric steps (without one, `max`·(σ_aa − σ̄)/σ_t), each limited to ±`max`: an
+    /// axis pressed harder than the others is let out, one pressed less is closed in.
+    pub fn each_axis(&self, diag: crate::math::DVec3, target: f64, vol: f64, max: f64) -> crate::math::DVec3 {
+        let mean = (diag.x + diag.y + diag.z) / 3.0;
+        let dev = |s: f64| match self.stiffness {
+            Some(k) => (s - mean) / (k * mean.max(target)),
+            None => max * ((s - mean) / target).clamp(-1.0, 1.0),
+        };
+        crate::math::DVec3::new(diag.x, diag.y, diag.z).to_array().map(|s| (vol + dev(s)).clamp(-max, max)).into()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::control::ControlMode;
+
+    #[test]
+    fn each_axis_increments_let_out_the_hardest_axis_and_close_in_the_softest() {
+        let mut q = QuasiStatic::default();
+        // no stiffness yet: the deviatoric part is max·(σ_aa − σ̄)/σ_t
+        let d = crate::math::DVec3::new(0.05, 0.10, 0.15);
+        let e = q.each_axis(d, 0.1, 0.0, 0.01);
+        assert!((e.x + 0.005).abs() < 1e-15 && e.y.abs() < 1e-15 && (e.z - 0.005).abs() < 1e-15, "{e:?}");
+        // with a stiffness k: (σ_aa − σ̄)/(k σ̄), limited to ±max; the volumetric part added
+        q.stiffness = Some(50.0);
+        let e = q.each_axis(d, 0.1, -0.002, 0.02);
+        assert!((e.x - (-0.002 - 0.05 / (50.0 * 0.1))).abs() < 1e-15 && (e.z - 0.008).abs() < 1e-15, "{e:?}");
+        let e = q.each_axis(crate::math::DVec3::new(-1.0, 0.1, 1.0), 0.1, 0.0, 0.01);
+        assert_eq!((e.x, e.z), (-0.01, 0.01), "limited to ±max");
+    }
 
     fn target(window: u64, max_steps: u64) -> Target {
         Target {

@@ -46,14 +46,17 @@ pub struct RelaxOutcome {
 /// The box as one more degree of freedom of a relaxation (`relax = "fire-box"`): the log
 /// strain x of the controlled axes, driven by the generalised force of the enthalpy
 /// H = U + σ_t V, F_x = −∂H/∂x = V Σ_a∈axes (σ_aa − σ_t) (σ the configurational stress,
-/// compression positive), with the inertia `box_mass` · M d²
-/// ([model: quasi-static loading](../../../../docs/model.md#quasi-static-loading)).
+/// compression positive), with the inertia `box_mass` · M d²; or, with `each_axis`, one log
+/// strain x_a per axis with F_a = V (σ_aa − σ_t) and the same inertia, so that every normal
+/// stress relaxes to σ_t ([model: quasi-static loading](../../../../docs/model.md#quasi-static-loading)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BoxDof {
     /// 1 for each controlled axis, else 0: (1, 1, 1) isotropic, (0, 0, 1) one-dimensional
     pub axes: DVec3,
     /// the target stress σ_t (kPa)
     pub target: f64,
+    /// one strain per axis instead of one for all the controlled axes
+    pub each_axis: bool,
 }
 
 /// `q` turned by the rotation vector `w` (lab frame): q' = exp(w/2) ⊗ q.
@@ -215,12 +218,25 @@ impl Simulation {
     }
 
     /// The controlled stress of `box_dof`'s axes (their mean configurational σ_aa, kPa) and
-    /// the box force F_x = V Σ_a∈axes (σ_aa − σ_t) (1e-15 J).
+    /// the box force F_x = V Σ_a∈axes (σ_aa − σ_t) (1e-15 J); with `each_axis` 0 (the
+    /// per-axis forces are [`Simulation::box_forces`]).
     fn box_force(&self, b: &BoxDof) -> (f64, f64) {
         let d = self.configurational_stress_diag();
         let n = b.axes.x + b.axes.y + b.axes.z;
         let sigma = d.dot(b.axes) / n;
+        if b.each_axis {
+            return (sigma, 0.0);
+        }
         (sigma, self.system.domain.volume() * n * (sigma - b.target))
+    }
+
+    /// `each_axis`: the forces F_a = V (σ_aa − σ_t) of the controlled axes (zero elsewhere
+    /// and without `each_axis`) (1e-15 J).
+    fn box_forces(&self, b: Option<BoxDof>) -> DVec3 {
+        match b {
+            Some(b) if b.each_axis => self.system.domain.volume() * (self.configurational_stress_diag() - DVec3::splat(b.target)) * b.axes,
+            _ => DVec3::ZERO,
+        }
     }
 
     /// The inertia of the box strain: `box_mass` · M d², M the sample's mass (with the
@@ -231,10 +247,10 @@ impl Simulation {
         params.box_mass * mass * (2.0 * self.mean_rim()).powi(2)
     }
 
-    /// Strain the controlled axes by the log strain `x` (L_a → L_a e^x), remapping the
-    /// positions affinely about the box centre; returns the strain per axis.
-    fn deform_box(&mut self, axes: DVec3, x: f64) -> Result<DVec3> {
-        let eps = axes * x.exp_m1();
+    /// Strain the axes by the log strains `x` (L_a → L_a e^(x_a)), remapping the positions
+    /// affinely about the box centre; returns the strain per axis.
+    fn deform_box(&mut self, x: DVec3) -> Result<DVec3> {
+        let eps = DVec3::new(x.x.exp_m1(), x.y.exp_m1(), x.z.exp_m1());
         let new_len = self.system.domain.len * (DVec3::ONE + eps);
         let mut pos = std::mem::take(&mut self.system.particles.x);
         self.system.domain.deform(new_len, &mut pos);
@@ -270,8 +286,11 @@ impl Simulation {
         let w0 = self.last.virial;
         let params = st.params;
         let box_f = box_dof.map_or(0.0, |b| self.box_force(&b).1);
-        // log strain of the box over this iteration
+        let box_fa = self.box_forces(box_dof);
+        let each_axis = box_dof.is_some_and(|b| b.each_axis);
+        // log strain of the box over this iteration (of every controlled axis, or per axis)
         let mut box_x = 0.0;
+        let mut box_xa = DVec3::ZERO;
         let precondition = params.preconditioner == Preconditioner::Stiffness;
         if precondition && (st.scale.len() != n || st.iteration % u64::from(params.precondition_every) == 0 || st.restarted()) {
             self.precondition(st);
@@ -296,7 +315,8 @@ impl Simulation {
             t[0] = sys.particles.f[k].dot(sys.particles.v[k]) + sys.particles.torque[k].dot(sys.omega(k)) / s(k).1;
         });
         let power: f64 = terms.iter().map(|t| t[0]).sum();
-        let (what, back) = st.power(power + box_f * st.box_v);
+        let box_power = if each_axis { box_fa.dot(st.box_v_axes) } else { box_f * st.box_v };
+        let (what, back) = st.power(power + box_power);
         match what {
             Power::Stuck => {
                 self.moved = moved;
@@ -322,6 +342,8 @@ impl Simulation {
                 }
                 box_x -= 0.5 * back * st.box_v;
                 st.box_v = 0.0;
+                box_xa -= 0.5 * back * st.box_v_axes;
+                st.box_v_axes = DVec3::ZERO;
             }
             Power::Downhill => {}
         }
@@ -367,7 +389,15 @@ impl Simulation {
         let a = st.alpha;
         let (cv, cl) = (if f2 > 0.0 { a * (v2 / f2).sqrt() } else { 0.0 }, if t2 > 0.0 { a * (l2 / t2).sqrt() } else { 0.0 });
         // the box: ẍ = F_x / M_x, never against its force
-        if box_dof.is_some() {
+        if each_axis {
+            let inertia = self.box_inertia(&params, &scale);
+            for a in 0..3 {
+                st.box_v_axes[a] += dt * box_fa[a] / inertia;
+                if st.box_v_axes[a] * box_fa[a] <= 0.0 {
+                    st.box_v_axes[a] = 0.0;
+                }
+            }
+        } else if box_dof.is_some() {
             st.box_v += dt * box_f / self.box_inertia(&params, &scale);
             if st.box_v * box_f <= 0.0 {
                 st.box_v = 0.0;
@@ -391,7 +421,8 @@ impl Simulation {
                     t[0] = (v.length() + sp.radii.max_element() * w.length()) * dt;
                 });
         }
-        let reach = terms.iter().fold(self.nl.r_list * st.box_v.abs() * dt, |r, t| r.max(t[0]));
+        let box_speed = if each_axis { st.box_v_axes.abs().max_element() } else { st.box_v.abs() };
+        let reach = terms.iter().fold(self.nl.r_list * box_speed * dt, |r, t| r.max(t[0]));
         st.scale = scale;
         // no point of a particle moves more than dmax in one iteration
         let h = if reach > params.dmax { dt * params.dmax / reach } else { dt };
@@ -438,9 +469,14 @@ impl Simulation {
         }
         let mut eps = DVec3::ZERO;
         if let Some(b) = box_dof {
-            box_x += h * st.box_v;
-            if box_x != 0.0 {
-                eps = self.deform_box(b.axes, box_x)?;
+            let x = if each_axis {
+                box_xa + h * st.box_v_axes
+            } else {
+                box_x += h * st.box_v;
+                b.axes * box_x
+            };
+            if x != DVec3::ZERO {
+                eps = self.deform_box(x)?;
             }
         }
         self.lap(|p| &mut p.integrate);
@@ -460,9 +496,14 @@ impl Simulation {
         Ok(FireIteration { stuck: false, force_ratio, torque_ratio, stress })
     }
 
-    /// The mean configurational stress of `box_dof`'s axes (kPa; 0 without).
+    /// The mean configurational stress of `box_dof`'s axes, or with `each_axis` the one
+    /// farthest from the target (kPa; 0 without).
     fn controlled_stress(&self, box_dof: Option<BoxDof>) -> f64 {
-        box_dof.map_or(0.0, |b| self.box_force(&b).0)
+        match box_dof {
+            Some(b) if b.each_axis => crate::control::farthest(self.configurational_stress_diag(), b.target),
+            Some(b) => self.box_force(&b).0,
+            None => 0.0,
+        }
     }
 
     /// Strain the box by `eps` per axis at once (L_a → L_a (1 + ε_a)), remapping the positions
