@@ -319,7 +319,7 @@ fn execute(jobs: &[Job], parallel: usize, threads: usize) -> Result<Vec<PathBuf>
 }
 
 /// Summary figures of one run.
-fn indices(dir: &Path) -> Result<[f64; 7], String> {
+fn indices(dir: &Path) -> Result<[f64; NSUM], String> {
     let rows = claymd::io::curves::read(&dir.join("curves.csv")).map_err(|e| e.to_string())?;
     let b = curves::branches(&rows);
     let nan = f64::NAN;
@@ -330,7 +330,10 @@ fn indices(dir: &Path) -> Result<[f64; 7], String> {
     let cs = curves::swelling_index(&rows, &b).unwrap_or(nan);
     let area = curves::loop_area(&rows, &b).unwrap_or(nan);
     let conv = rows.iter().filter(|r| r.converged).count() as f64;
-    Ok([k0, e, cc, cs, area, rows.len() as f64, conv])
+    let li = curves::loop_indices(&rows, &b);
+    let of = |f: fn(&curves::LoopIndices) -> f64| li.as_ref().map_or(nan, f);
+    let cc_last = curves::compression_index_last_decade(&rows, &b).unwrap_or(nan);
+    Ok([k0, e, cc, cs, area, rows.len() as f64, conv, of(|l| l.swelling), of(|l| l.ratchet), cc_last, of(|l| l.c_r), of(|l| l.k0_b)])
 }
 
 /// `claymd summary DIR...`: the summary figures of finished runs, one CSV row per folder on
@@ -354,7 +357,23 @@ pub fn summary_cmd(dirs: &[PathBuf]) -> ExitCode {
     }
 }
 
-const SUMMARY: [&str; 7] = ["k0_1000", "e_1000", "cc", "cs", "loop_area", "targets", "converged_targets"];
+/// The number of summary figures.
+const NSUM: usize = 12;
+
+const SUMMARY: [&str; NSUM] = [
+    "k0_1000",
+    "e_1000",
+    "cc",
+    "cs",
+    "loop_area",
+    "targets",
+    "converged_targets",
+    "swelling_ab",
+    "ratchet",
+    "cc_last_decade",
+    "cr",
+    "k0_b",
+];
 
 fn fmt(v: f64) -> String {
     if v.is_finite() {
@@ -372,7 +391,7 @@ fn summary(out: &Path, runs: &[Run], dirs: &[PathBuf], complete: &[bool]) -> Res
     w.push_str(&format!("kind,run,{},{}\n", axes.join(","), SUMMARY.join(",")));
     let mut vals = Vec::new();
     for ((r, d), done) in runs.iter().zip(dirs).zip(complete) {
-        let v = if *done { indices(d).unwrap_or([f64::NAN; 7]) } else { [f64::NAN; 7] };
+        let v = if *done { indices(d).unwrap_or([f64::NAN; NSUM]) } else { [f64::NAN; NSUM] };
         let params: Vec<String> = r.params.iter().map(|p| p.1.clone()).collect();
         w.push_str(&format!("run,{},{},{}\n", r.name, params.join(","), v.iter().map(|x| fmt(*x)).collect::<Vec<_>>().join(",")));
         vals.push(v);
@@ -387,9 +406,9 @@ fn summary(out: &Path, runs: &[Run], dirs: &[PathBuf], complete: &[bool]) -> Res
             groups.entry(key).or_default().push(k);
         }
         for (key, members) in groups {
-            let mut mean = [0.0; 7];
-            let mut sd = [0.0; 7];
-            for c in 0..7 {
+            let mut mean = [0.0; NSUM];
+            let mut sd = [0.0; NSUM];
+            for c in 0..NSUM {
                 let xs: Vec<f64> = members.iter().map(|&m| vals[m][c]).filter(|x| x.is_finite()).collect();
                 let n = xs.len() as f64;
                 mean[c] = if xs.is_empty() { f64::NAN } else { xs.iter().sum::<f64>() / n };

@@ -670,7 +670,7 @@ fn sweep_branches_from_shared_preparations_and_summarises() {
     assert_eq!(preps.len(), 2, "{preps:?}");
     let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     let lines: Vec<&str> = summary.lines().collect();
-    assert_eq!(lines[0], "kind,run,friction.mu,system.velocity.seed,k0_1000,e_1000,cc,cs,loop_area,targets,converged_targets");
+    assert_eq!(lines[0], "kind,run,friction.mu,system.velocity.seed,k0_1000,e_1000,cc,cs,loop_area,targets,converged_targets,swelling_ab,ratchet,cc_last_decade,cr,k0_b");
     assert_eq!(lines.iter().filter(|l| l.starts_with("run,")).count(), 4);
     assert_eq!(lines.iter().filter(|l| l.starts_with("mean,")).count(), 2, "mean over seeds per μ");
     assert_eq!(lines.iter().filter(|l| l.starts_with("std,")).count(), 2);
@@ -696,9 +696,9 @@ fn sweep_branches_from_shared_preparations_and_summarises() {
     assert!(!o.status.success() && stderr(&o).contains("nothing"), "{}", stderr(&o));
     let printed = String::from_utf8_lossy(&o.stdout).to_string();
     let rows: Vec<&str> = printed.lines().collect();
-    assert_eq!(rows[0], "run,k0_1000,e_1000,cc,cs,loop_area,targets,converged_targets");
+    assert_eq!(rows[0], "run,k0_1000,e_1000,cc,cs,loop_area,targets,converged_targets,swelling_ab,ratchet,cc_last_decade,cr,k0_b");
     let in_summary = lines.iter().find(|l| l.starts_with("run,mu=1.0_seed=2,")).unwrap();
-    let tail = |l: &str| l.split(',').rev().take(7).collect::<Vec<_>>().join(",");
+    let tail = |l: &str| l.split(',').rev().take(12).collect::<Vec<_>>().join(",");
     assert_eq!(tail(rows[1]), tail(in_summary), "the same figures as summary.csv");
     // a second invocation repeats nothing
     let o = claymd(&["sweep", f.to_str().unwrap()], &dir);

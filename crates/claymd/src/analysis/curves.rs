@@ -1,6 +1,8 @@
 //! The rows of `curves.csv` (read by `io::curves`) and the compression-test indices computed from it ([model: outputs](../../../docs/model.md#observables)):
-//! compression index C_c = −Δe/Δlog₁₀σ'_v on first loading, swelling index C_s on unloading,
-//! and the signed hysteresis-loop area of an unload–reload cycle in the e–log₁₀σ'_v plane.
+//! compression index C_c = −Δe/Δlog₁₀σ'_v on first loading (and over the last decade of the
+//! normal compression line), swelling index C_s on unloading, the signed hysteresis-loop area
+//! of an unload–reload cycle in the e–log₁₀σ'_v plane, and the loop's swelling, ratchet,
+//! recompression index and K0 at B.
 
 /// One row of `curves.csv` (the columns the indices and plots need).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -155,6 +157,52 @@ pub fn loop_area(rows: &[CurveRow], b: &Branches) -> Option<f64> {
     Some(0.5 * s)
 }
 
+/// The indices of an unload–reload loop beyond C_s and the loop area
+/// (docs/outputs.md#summarycsv-claymd-sweep).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopIndices {
+    /// e(B) − e(A): the swelling on unloading (positive when the sample swells)
+    pub swelling: f64,
+    /// e(A′) − e(A), A′ the reloading branch at σ'_v of A (interpolated in log σ'_v): what the
+    /// cycle left behind (negative: the reloaded sample is denser than at A, a ratchet)
+    pub ratchet: f64,
+    /// recompression index C_r = −Δe/Δlog₁₀σ'_v from B to A′
+    pub c_r: f64,
+    /// K0 at B
+    pub k0_b: f64,
+}
+
+/// The loop indices, where the path has a reloading branch that comes back to σ'_v of A.
+pub fn loop_indices(rows: &[CurveRow], b: &Branches) -> Option<LoopIndices> {
+    let (a, bb) = (b.a()?, b.b()?);
+    let (ra, rb) = (&rows[a], &rows[bb]);
+    let xa = ra.sigma_v.log10();
+    // A′: the reloading branch where it passes σ'_v of A
+    let e_a2 = b.reloading.windows(2).find_map(|w| {
+        let (p, q) = (&rows[w[0]], &rows[w[1]]);
+        let (xp, xq) = (p.sigma_v.log10(), q.sigma_v.log10());
+        (xp <= xa && xq >= xa && xq > xp).then(|| p.e + (xa - xp) / (xq - xp) * (q.e - p.e))
+    })?;
+    let dx = xa - rb.sigma_v.log10();
+    Some(LoopIndices {
+        swelling: rb.e - ra.e,
+        ratchet: e_a2 - ra.e,
+        c_r: if dx != 0.0 { -(e_a2 - rb.e) / dx } else { f64::NAN },
+        k0_b: rb.k0,
+    })
+}
+
+/// C_c over the last decade of virgin loading: −de/dlog₁₀σ'_v (least squares) over
+/// [σ_max/10, σ_max] of the rows on the normal compression line (first loading, and reloading
+/// beyond the largest stress of first loading).
+pub fn compression_index_last_decade(rows: &[CurveRow], b: &Branches) -> Option<f64> {
+    let s_a = b.a().map_or(f64::INFINITY, |a| rows[a].sigma_v);
+    let mut virgin: Vec<usize> = b.loading.clone();
+    virgin.extend(b.reloading.iter().copied().filter(|&k| rows[k].sigma_v > s_a * 1.02));
+    let s_max = virgin.iter().map(|&k| rows[k].sigma_v).fold(f64::NEG_INFINITY, f64::max);
+    slope(rows, &virgin, s_max / 10.0, s_max).map(|s| -s)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -180,7 +228,9 @@ mod tests {
         rows.push(row(10.0, 10.0, eb));
         rows.push(row(100.0, 100.0, r(100.0)));
         rows.push(row(200.0, 200.0, r(200.0)));
-        rows.push(row(1000.0, 1000.0, r(200.0) - 0.7));
+        // beyond A the reloading rejoins the first-loading line
+        rows.push(row(1000.0, 1000.0, l(1000.0)));
+        rows[5].k0 = 0.83;
         let b = branches(&rows);
         assert_eq!(b.loading, vec![0, 1, 2, 3]);
         assert_eq!(b.unloading, vec![3, 4, 5]);
@@ -199,6 +249,15 @@ mod tests {
             m[k].e = 2.0 * u(m[k].sigma_v) - m[k].e;
         }
         assert!((loop_area(&m, &b).unwrap() + want).abs() < 1e-12);
+        // swelling e(B) − e(A) = 0.1 · log(200/10), the ratchet e(A′) − e(A) = −0.05, C_r the
+        // chord's slope, K0 at B; C_c over the last decade 100–1000 on the virgin line = 1
+        let li = loop_indices(&rows, &b).unwrap();
+        assert!((li.swelling - 0.1 * (xa - xb)).abs() < 1e-12, "{li:?}");
+        assert!((li.ratchet + 0.05).abs() < 1e-12 && (li.c_r + (ea - 0.05 - eb) / (xa - xb)).abs() < 1e-12, "{li:?}");
+        assert_eq!(li.k0_b, 0.83);
+        assert!((compression_index_last_decade(&rows, &b).unwrap() - 1.0).abs() < 1e-12);
+        // without reloading back to σ'_v of A there is no A′
+        assert!(loop_indices(&rows[..7], &branches(&rows[..7])).is_none());
     }
 
     #[test]
@@ -207,6 +266,8 @@ mod tests {
         let b = branches(&rows);
         assert_eq!(b.loading.len(), 3);
         assert!(b.a().is_none() && swelling_index(&rows, &b).is_none() && loop_area(&rows, &b).is_none());
+        assert!(loop_indices(&rows, &b).is_none());
+        assert!((compression_index_last_decade(&rows, &b).unwrap() - 0.3).abs() < 1e-12);
         assert!((compression_index(&rows, &b, 1.0, 100.0).unwrap() - 0.3).abs() < 1e-12);
     }
 }
