@@ -217,11 +217,14 @@ impl Clay {
     /// other shape (or the exact gap) the matrices of [`Clay::evaluate_general`]; the rest is common.
     #[inline(always)]
     pub fn evaluate(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3, gap_cut: f64) -> Option<(PairTerms, ClayPairInfo)> {
-        let o = match self.axial_wells {
-            Some(wells) => self.axial_terms(ki, kj, si, sj, r, gap_cut, wells, &self.axial_pre(ki, kj, si, sj, r))?,
-            None => self.general_terms(ki, kj, si, sj, r, gap_cut)?,
+        let closest = self.p.weights == WeightModel::ClosestPoint;
+        let o = match (self.axial_wells, closest) {
+            (Some(wells), false) => self.axial_terms::<false>(ki, kj, si, sj, r, gap_cut, wells, &self.axial_pre(ki, kj, si, sj, r))?,
+            (Some(wells), true) => self.axial_terms::<true>(ki, kj, si, sj, r, gap_cut, wells, &self.axial_pre(ki, kj, si, sj, r))?,
+            (None, false) => self.general_terms::<false>(ki, kj, si, sj, r, gap_cut)?,
+            (None, true) => self.general_terms::<true>(ki, kj, si, sj, r, gap_cut)?,
         };
-        Some(self.assemble(si, sj, &o))
+        Some(if closest { self.assemble::<true>(si, sj, &o) } else { self.assemble::<false>(si, sj, &o) })
     }
 
     /// The same pair with the 3×3 matrices of the sites (built by [`Clay::full_site`]),
@@ -235,8 +238,13 @@ impl Clay {
         r: DVec3,
         gap_cut: f64,
     ) -> Option<(PairTerms, ClayPairInfo)> {
-        let o = self.general_terms(ki, kj, si, sj, r, gap_cut)?;
-        Some(self.assemble(si, sj, &o))
+        if self.p.weights == WeightModel::ClosestPoint {
+            let o = self.general_terms::<true>(ki, kj, si, sj, r, gap_cut)?;
+            Some(self.assemble::<true>(si, sj, &o))
+        } else {
+            let o = self.general_terms::<false>(ki, kj, si, sj, r, gap_cut)?;
+            Some(self.assemble::<false>(si, sj, &o))
+        }
     }
 
     /// The site with its matrices G_k, B_k and normal n_k, whichever kernel applies.
@@ -248,7 +256,15 @@ impl Clay {
     /// Gap, its derivatives and the η, χ factors from the matrices G = G_i + G_j and
     /// B = B_i + B_j (Berne–Pechukas or exact gap, any shape).
     #[inline(always)]
-    fn general_terms(&self, ki: u32, kj: u32, si: &ClaySite, sj: &ClaySite, r: DVec3, gap_cut: f64) -> Option<Orientation> {
+    fn general_terms<const CLOSEST: bool>(
+        &self,
+        ki: u32,
+        kj: u32,
+        si: &ClaySite,
+        sj: &ClaySite,
+        r: DVec3,
+        gap_cut: f64,
+    ) -> Option<Orientation> {
         let BpGeometry { rsq, r: rlen, rinv, rhat, ginv, det_g, kappa, sigma12 } = BpGeometry::new(&si.g, &sj.g, r);
         let hs = sigma12 * sigma12 * sigma12 * 0.5 / rsq;
         // G_iκ and G_jκ: the Berne–Pechukas contact arms (x_c − x_i = G_iκ, x_c − x_j = −G_jκ)
@@ -283,8 +299,8 @@ impl Clay {
         } else {
             (self.p.upsilon * eta * si.g.commutator_axial(&ginv), self.p.upsilon * eta * sj.g.commutator_axial(&ginv))
         };
-        let wdir = (self.p.weights == WeightModel::ClosestPoint)
-            .then(|| WeightDir::new(kappa, (si.n, sj.n), (gik, gjk), |v| ginv.mul_vec(v), |v| si.g.mul_vec(v), |v| sj.g.mul_vec(v)));
+        let wdir =
+            CLOSEST.then(|| WeightDir::new(kappa, (si.n, sj.n), (gik, gjk), |v| ginv.mul_vec(v), |v| si.g.mul_vec(v), |v| sj.g.mul_vec(v)));
         Some(Orientation {
             rinv,
             rhat,
@@ -332,7 +348,7 @@ impl Clay {
     /// G_kG⁻¹ − G⁻¹G_k is ±δ_iδ_j c (n_i × n_j)/E (+ for i, − for j).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn axial_terms(
+    fn axial_terms<const CLOSEST: bool>(
         &self,
         ki: u32,
         kj: u32,
@@ -383,7 +399,7 @@ impl Clay {
             let g = dchi_pref * gamma;
             (chi, dchi_pref * (iota - iota.dot(rhat) * rhat), (g * ni.dot(iota)) * iota.cross(ni), (g * nj.dot(iota)) * iota.cross(nj))
         };
-        let wdir = (self.p.weights == WeightModel::ClosestPoint).then(|| {
+        let wdir = CLOSEST.then(|| {
             // G⁻¹v by the same rank-two solve as κ, with n_i·v and n_j·v in place of p and q
             let ginv = |v: DVec3| {
                 let (pv, qv) = (ni.dot(v), nj.dot(v));
@@ -429,7 +445,7 @@ impl Clay {
     /// The pair's energy, force and torques from its gap and orientation factors: the face
     /// weights and domains, the four radial functions and the chain rule through h, w, η, χ.
     #[inline(always)]
-    fn assemble(&self, si: &ClaySite, sj: &ClaySite, o: &Orientation) -> (PairTerms, ClayPairInfo) {
+    fn assemble<const CLOSEST: bool>(&self, si: &ClaySite, sj: &ClaySite, o: &Orientation) -> (PairTerms, ClayPairInfo) {
         let Orientation {
             rinv,
             rhat,
@@ -452,6 +468,9 @@ impl Clay {
             wdir,
         } = *o;
         // face weights and domains
+        // the closest-point weights' directions (`CLOSEST` is the weight model, so the centre
+        // line's kernel carries no trace of them)
+        let wdir = if CLOSEST { wdir } else { None };
         let (ci, cj) = match wdir {
             None => (si.n.dot(rhat), sj.n.dot(rhat)),
             Some(d) => (d.ci, d.cj),
@@ -695,8 +714,13 @@ impl PairInteraction for Clay {
         if !axial_kept(&pre, gc) {
             return None;
         }
-        let o = self.axial_terms(ki, kj, si, sj, r, gc, wells, &pre)?;
-        Some(self.assemble(si, sj, &o).0)
+        if self.p.weights == WeightModel::ClosestPoint {
+            let o = self.axial_terms::<true>(ki, kj, si, sj, r, gc, wells, &pre)?;
+            Some(self.assemble::<true>(si, sj, &o).0)
+        } else {
+            let o = self.axial_terms::<false>(ki, kj, si, sj, r, gc, wells, &pre)?;
+            Some(self.assemble::<false>(si, sj, &o).0)
+        }
     }
 }
 
