@@ -32,6 +32,16 @@ fn symlog_inv(t: f64, c: f64) -> f64 {
     t.signum() * c * (10f64.powf(t.abs()) - 1.0)
 }
 
+/// The tick label of a symmetric-log coordinate `t`: the value it stands for, in one digit.
+pub fn symlog_label(t: f64, c: f64) -> String {
+    let v = symlog_inv(t, c);
+    if v.abs() < 0.5 {
+        "0".into()
+    } else {
+        format!("{v:.0e}")
+    }
+}
+
 /// One curve.
 pub struct Series {
     /// legend label
@@ -93,14 +103,7 @@ where
         .x_desc(x_label)
         .y_desc(y_label)
         .x_label_formatter(&|x| format!("{x}"))
-        .y_label_formatter(&|t| {
-            let v = symlog_inv(*t, c);
-            if v.abs() < 0.5 {
-                "0".into()
-            } else {
-                format!("{v:.0e}")
-            }
-        })
+        .y_label_formatter(&|t| symlog_label(*t, c))
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
         .draw()

@@ -1,7 +1,7 @@
 //! `claymd check-potential`: the clay potential against DLVO for offset and tilted platelets
 //! (docs/clay.md#beyond-the-calibration), for each gap model and weight direction.
 
-use crate::plot::{init_font, segments, symlog, PALETTE};
+use crate::plot::{init_font, segments, symlog, symlog_label, PALETTE};
 use claymd::analysis::potential_survey::{gaps, load_per_platelet, survey, Arrangement, Curve, Faces, Variant};
 use claymd::config::LoadedConfig;
 use claymd::dlvo::DlvoModel;
@@ -228,14 +228,7 @@ fn figure(path: &Path, ph: f64, curves: &[Curve], kt: f64) -> Result<(), claymd:
                 .configure_mesh()
                 .x_desc(if offset { "sideways offset (µm)" } else { "tilt (degrees)" })
                 .y_desc("largest energy on the approach (kT)")
-                .y_label_formatter(&|t| {
-                    let v = t.signum() * c * (10f64.powf(t.abs()) - 1.0);
-                    if v.abs() < 0.5 {
-                        "0".into()
-                    } else {
-                        format!("{v:.0e}")
-                    }
-                })
+                .y_label_formatter(&|t| symlog_label(*t, c))
                 .label_style(("sans-serif", 14))
                 .axis_desc_style(("sans-serif", 16))
                 .draw()

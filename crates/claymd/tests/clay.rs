@@ -113,6 +113,12 @@ fn check_gradient(c: &Clay, cases: usize, seed: u64, lo: f64, hi: f64, edge_on: 
     worst
 }
 
+/// `p` with exponents and wells away from the presets': υ = 1, μ = 2, A = 0.75, wells
+/// (0.6, 0.8, 1.4).
+fn general_exponents(p: &ClayParams) -> ClayParams {
+    ClayParams { upsilon: 1.0, mu: 2.0, a_exp: 0.75, face_wells: DVec3::new(0.6, 0.8, 1.4), ..p.clone() }
+}
+
 #[test]
 fn exact_forces_and_torques_are_minus_gradient_of_energy() {
     for preset in ["kaolinite-ph8", "kaolinite-ph4"] {
@@ -124,13 +130,8 @@ fn exact_forces_and_torques_are_minus_gradient_of_energy() {
         check_gradient(&c, 100, 2, 5e-4, 0.25, true);
         // inside the quadratic core, down to overlapping surfaces
         check_gradient(&c, 100, 3, -0.02, 4.9e-4, false);
-        // general exponents and wells: υ = 1, μ = 2, A = 0.75, wells (0.6, 0.8, 1.4)
-        let mut q = p.clone();
-        q.upsilon = 1.0;
-        q.mu = 2.0;
-        q.a_exp = 0.75;
-        q.face_wells = DVec3::new(0.6, 0.8, 1.4);
-        check_gradient(&clay(q), 150, 4, 5e-4, 0.25, false);
+        // general exponents and wells
+        check_gradient(&clay(general_exponents(&p)), 150, 4, 5e-4, 0.25, false);
         // the exact-gap variant (docs/model.md#exact-gap): envelope-theorem derivatives of the true gap
         let mut e = p.clone();
         e.gap = GapModel::Exact;
@@ -150,12 +151,7 @@ fn closest_point_forces_and_torques_are_minus_gradient_of_energy() {
         check_gradient(&c, 150, 21, 5e-4, 0.25, false);
         check_gradient(&c, 100, 22, 5e-4, 0.25, true);
         check_gradient(&c, 100, 23, -0.02, 4.9e-4, false);
-        let mut q = p.clone();
-        q.upsilon = 1.0;
-        q.mu = 2.0;
-        q.a_exp = 0.75;
-        q.face_wells = DVec3::new(0.6, 0.8, 1.4);
-        check_gradient(&clay(q), 150, 24, 5e-4, 0.25, false);
+        check_gradient(&clay(general_exponents(&p)), 150, 24, 5e-4, 0.25, false);
         let e = ClayParams { gap: GapModel::Exact, ..p };
         check_gradient(&clay(e.clone()), 150, 25, 5e-4, 0.25, false);
         check_gradient(&clay(e.clone()), 100, 26, 5e-4, 0.25, true);

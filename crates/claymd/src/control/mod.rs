@@ -118,11 +118,11 @@ pub fn farthest(diag: DVec3, target: f64) -> f64 {
 mod tests {
     use super::*;
 
-    #[test]
-    fn each_axis_servo_strains_every_axis_on_its_own_stress() {
-        let s = StressServo {
-            mode: ControlMode::IsotropicEachAxis,
-            target: 10.0,
+    /// A servo on platelets of 2 µm and 1.09 pg, I ≤ 1e-3, no drag, the band 1.
+    fn servo(mode: ControlMode, target: f64) -> StressServo {
+        StressServo {
+            mode,
+            target,
             inertial_number: 1e-3,
             viscous_number: 1e-3,
             drag: 0.0,
@@ -131,7 +131,12 @@ mod tests {
             diameter: 2.0,
             mass: 1.09,
             band: 1.0,
-        };
+        }
+    }
+
+    #[test]
+    fn each_axis_servo_strains_every_axis_on_its_own_stress() {
+        let s = servo(ControlMode::IsotropicEachAxis, 10.0);
         // x below the target (compress), y at it, z above it (extend)
         let d = DVec3::new(5.0, 10.0, 14.0);
         let r = s.step(d, 1e-5).strain_rate;
@@ -151,18 +156,7 @@ mod tests {
 
     #[test]
     fn servo_compresses_below_target_expands_above_and_respects_caps() {
-        let s = StressServo {
-            mode: ControlMode::Oedometer,
-            target: 100.0,
-            inertial_number: 1e-3,
-            viscous_number: 1e-3,
-            drag: 0.0,
-            max_strain_per_step: 1e-5,
-            stress_floor: 0.1,
-            diameter: 2.0,
-            mass: 1.09,
-            band: 1.0,
-        };
+        let s = servo(ControlMode::Oedometer, 100.0);
         let lo = s.step(DVec3::new(10.0, 10.0, 10.0), 1e-5);
         let hi = s.step(DVec3::new(500.0, 500.0, 500.0), 1e-5);
         assert!(lo.strain_rate.z < 0.0 && hi.strain_rate.z > 0.0);
