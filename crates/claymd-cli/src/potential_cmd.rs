@@ -52,10 +52,7 @@ fn arrangement_cols(a: Arrangement) -> (&'static str, f64, f64) {
 }
 
 fn faces_name(f: Faces) -> &'static str {
-    match f {
-        Faces::AfSi => "Af-Si",
-        Faces::SiSi => "Si-Si",
-    }
+    f.pair().label()
 }
 
 fn variant_name(c: &Curve) -> String {

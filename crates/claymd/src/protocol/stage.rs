@@ -335,7 +335,7 @@ impl QuasiStatic {
             Some(k) => (s - mean) / (k * mean.max(target)),
             None => max * ((s - mean) / target).clamp(-1.0, 1.0),
         };
-        crate::math::DVec3::new(diag.x, diag.y, diag.z).to_array().map(|s| (vol + dev(s)).clamp(-max, max)).into()
+        diag.to_array().map(|s| (vol + dev(s)).clamp(-max, max)).into()
     }
 }
 

@@ -365,12 +365,16 @@ impl Clay {
         let rhat = r * rinv;
         // (M⁻¹r, 1/E) for M = αI + d_i n_in_iᵀ + d_j n_jn_jᵀ with E = (α + d_i)(α + d_j) − d_id_jc²,
         // from the screen's p = n_i·r, q = n_j·r
-        let solve = |alpha: f64, inv_alpha: f64, d_i: f64, d_j: f64, e: f64| -> (DVec3, f64) {
+        // M⁻¹v for M = αI + d_i n_in_iᵀ + d_j n_jn_jᵀ, given n_i·v, n_j·v and 1/E
+        let rank_two = |v: DVec3, pv: f64, qv: f64, alpha: f64, inv_alpha: f64, d_i: f64, d_j: f64, ie: f64| -> DVec3 {
             let (ei, ej) = (alpha + d_i, alpha + d_j);
+            let li = d_i * (ej * pv - c * d_j * qv) * ie;
+            let lj = d_j * (ei * qv - c * d_i * pv) * ie;
+            (v - li * ni - lj * nj) * inv_alpha
+        };
+        let solve = |alpha: f64, inv_alpha: f64, d_i: f64, d_j: f64, e: f64| -> (DVec3, f64) {
             let ie = 1.0 / e;
-            let li = d_i * (ej * p - c * d_j * q) * ie;
-            let lj = d_j * (ei * q - c * d_i * p) * ie;
-            ((r - li * ni - lj * nj) * inv_alpha, ie)
+            (rank_two(r, p, q, alpha, inv_alpha, d_i, d_j, ie), ie)
         };
         // κ = G⁻¹r with the screen's E
         let inv_alpha = self.inv_alpha[ki as usize * self.ntypes + kj as usize];
@@ -400,13 +404,8 @@ impl Clay {
             (chi, dchi_pref * (iota - iota.dot(rhat) * rhat), (g * ni.dot(iota)) * iota.cross(ni), (g * nj.dot(iota)) * iota.cross(nj))
         };
         let wdir = CLOSEST.then(|| {
-            // G⁻¹v by the same rank-two solve as κ, with n_i·v and n_j·v in place of p and q
-            let ginv = |v: DVec3| {
-                let (pv, qv) = (ni.dot(v), nj.dot(v));
-                let li = di * ((alpha + dj) * pv - c * dj * qv) * inv_e;
-                let lj = dj * ((alpha + di) * qv - c * di * pv) * inv_e;
-                (v - li * ni - lj * nj) * inv_alpha
-            };
+            // G⁻¹v by the same rank-two solve as κ
+            let ginv = |v: DVec3| rank_two(v, ni.dot(v), nj.dot(v), alpha, inv_alpha, di, dj, inv_e);
             WeightDir::new(kappa, (ni, nj), (gik, gjk), ginv, |v| ai2 * v + (di * ni.dot(v)) * ni, |v| aj2 * v + (dj * nj.dot(v)) * nj)
         });
         Some(Orientation {
