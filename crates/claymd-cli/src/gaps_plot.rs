@@ -1,5 +1,5 @@
-//! Figures of `gaps.csv`: per stage, the gap histogram of every target (pairs per 10 nm bin,
-//! 0–200 nm) in three panels by the places of the closest points (face–face, edge–face,
+//! Figures of `gaps.csv`: per stage, the gap histogram of every target (pairs per nm of exact
+//! gap over its bins of 1 nm below 20 nm and 10 nm above, on a log axis to 200 nm) in three panels by the places of the closest points (face–face, edge–face,
 //! edge–edge), one line per target. A dispersed fabric held apart by the double layer shows
 //! as a face–face peak at tens of nanometres; a flocculated one as edge–face pairs in the
 //! first bins.
@@ -16,6 +16,16 @@ struct Bin {
     lo: f64,
     hi: f64,
     counts: [f64; 3],
+}
+
+/// Left end of the log gap axis (nm): the first bin, 0–1 nm, is drawn from here.
+const X0: f64 = 0.5;
+
+impl Bin {
+    /// The bin's width (nm).
+    fn width(&self) -> f64 {
+        self.hi - self.lo
+    }
 }
 
 fn read(path: &Path) -> Result<Vec<Bin>, String> {
@@ -53,8 +63,8 @@ fn targets(bins: &[Bin], stage: usize) -> Vec<(f64, Vec<Bin>)> {
 
 fn figure(path: &Path, stage: usize, series: &[(f64, Vec<Bin>)]) -> Result<(), String> {
     init_font();
-    let x1 = series.iter().flat_map(|s| s.1.iter().map(|b| b.hi)).fold(0.0, f64::max);
-    let y1 = series.iter().flat_map(|s| s.1.iter().flat_map(|b| b.counts)).fold(0.0, f64::max).max(1.0) * 1.08;
+    let x1 = series.iter().flat_map(|s| s.1.iter().map(|b| b.hi)).fold(1.0, f64::max);
+    let y1 = series.iter().flat_map(|s| s.1.iter().flat_map(|b| b.counts.map(|c| c / b.width()))).fold(0.0, f64::max).max(1.0) * 1.08;
     let tmp = path.with_extension("tmp.png");
     {
         let root = BitMapBackend::new(&tmp, (1500, 560)).into_drawing_area();
@@ -62,7 +72,7 @@ fn figure(path: &Path, stage: usize, series: &[(f64, Vec<Bin>)]) -> Result<(), S
         let (title, body) = root.split_vertically(40);
         title
             .draw(&Text::new(
-                format!("stage {stage}: pairs per 10 nm of exact surface gap, by closest points"),
+                format!("stage {stage}: pairs per nm of exact surface gap, by closest points"),
                 (16, 8),
                 ("sans-serif", 22).into_font(),
             ))
@@ -74,11 +84,11 @@ fn figure(path: &Path, stage: usize, series: &[(f64, Vec<Bin>)]) -> Result<(), S
                 .margin(10)
                 .x_label_area_size(44)
                 .y_label_area_size(56)
-                .build_cartesian_2d(0.0..x1, 0.0..y1)
+                .build_cartesian_2d((X0..x1).log_scale(), 0.0..y1)
                 .map_err(|x| x.to_string())?;
             ch.configure_mesh()
-                .x_desc("gap h (nm; overlaps in the first bin)")
-                .y_desc("pairs")
+                .x_desc("gap h (nm; 0–1 nm and overlaps in the first bin)")
+                .y_desc("pairs per nm")
                 .label_style(("sans-serif", 13))
                 .axis_desc_style(("sans-serif", 14))
                 .draw()
@@ -86,7 +96,8 @@ fn figure(path: &Path, stage: usize, series: &[(f64, Vec<Bin>)]) -> Result<(), S
             for (n, (target, bins)) in series.iter().enumerate() {
                 let color = PALETTE[n % PALETTE.len()];
                 // a step line over the bins
-                let pts: Vec<(f64, f64)> = bins.iter().flat_map(|b| [(b.lo, b.counts[k]), (b.hi, b.counts[k])]).collect();
+                let pts: Vec<(f64, f64)> =
+                    bins.iter().flat_map(|b| [(b.lo.max(X0), b.counts[k] / b.width()), (b.hi, b.counts[k] / b.width())]).collect();
                 let s = ch.draw_series(LineSeries::new(pts, color.stroke_width(2))).map_err(|x| x.to_string())?;
                 if k == 2 {
                     s.label(format!("{} ({target} kPa)", n + 1))

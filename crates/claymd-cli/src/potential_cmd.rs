@@ -2,7 +2,7 @@
 //! (docs/clay.md#beyond-the-calibration), for each gap model and weight direction.
 
 use crate::plot::{init_font, segments, symlog, symlog_label, PALETTE};
-use claymd::analysis::potential_survey::{gaps, load_per_platelet, survey, Arrangement, Curve, Faces, Variant};
+use claymd::analysis::potential_survey::{balance_gap, gaps, load_per_platelet, survey, Arrangement, Curve, Faces, Variant};
 use claymd::config::LoadedConfig;
 use claymd::dlvo::DlvoModel;
 use claymd::math::DVec3;
@@ -79,6 +79,7 @@ pub fn run(a: CheckPotentialArgs) -> Result<ExitCode, claymd::Error> {
     let mut barriers_csv =
         "ph,arrangement,offset_um,tilt_deg,faces,variant,facing_fraction,u_max_kt,h_at_max_nm,f_max_nn,h_at_f_max_nm,u_5nm_kt,u_10nm_kt\n"
             .to_string();
+    let mut balance_csv = "ph,arrangement,offset_um,tilt_deg,faces,variant,facing_fraction,sigma_kpa,load_nn,h_balance_nm\n".to_string();
     let mut report = String::new();
     for &ph in &a.ph {
         let params = preset(ph)?;
@@ -110,17 +111,85 @@ pub fn run(a: CheckPotentialArgs) -> Result<ExitCode, claymd::Error> {
             );
         }
         write_table(&mut report, ph, &curves, kt, m.radius);
+        // where a load per platelet σ'πa² comes to rest, on a grid that reaches the double
+        // layer's range at 0.1 kPa
+        let wide = survey(&m, &params, RADII, &arrangements, &gaps(0.5e-9, 300e-9, 1200));
+        for c in &wide {
+            let (arr, s, t) = arrangement_cols(c.arrangement);
+            for sigma in BALANCE_KPA {
+                let load = load_per_platelet(sigma, m.radius);
+                let hb = balance_gap(&c.h, &c.u, load);
+                let _ = writeln!(
+                    balance_csv,
+                    "{ph},{arr},{s},{t},{},{},{},{sigma},{},{}",
+                    faces_name(c.faces),
+                    variant_name(c),
+                    c.facing_fraction,
+                    load * 1e9,
+                    if hb.is_nan() { String::new() } else { (hb * 1e9).to_string() }
+                );
+            }
+        }
+        write_balance_table(&mut report, ph, &wide, m.radius);
         figure(&a.out.join(format!("potential_barriers_ph{ph}.png")), ph, &curves, kt)?;
     }
     claymd::io::write_atomic(&a.out.join("potential_check.csv"), curves_csv.as_bytes())?;
     claymd::io::write_atomic(&a.out.join("potential_barriers.csv"), barriers_csv.as_bytes())?;
+    claymd::io::write_atomic(&a.out.join("potential_balance.csv"), balance_csv.as_bytes())?;
     print!("{report}");
     println!(
-        "wrote {}, {} and potential_barriers_ph*.png",
+        "wrote {}, {}, {} and potential_barriers_ph*.png",
         a.out.join("potential_check.csv").display(),
-        a.out.join("potential_barriers.csv").display()
+        a.out.join("potential_barriers.csv").display(),
+        a.out.join("potential_balance.csv").display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The loads (kPa) of `potential_balance.csv`: the end of the isotropic preparation, the first
+/// oedometer target, and the last.
+const BALANCE_KPA: [f64; 3] = [0.1, 10.0, 1000.0];
+
+/// The gap (nm) where a load per platelet σ'πa² comes to rest against the repulsion of each
+/// arrangement (`over` where it pushes the pair over its barrier), a Markdown table per load
+/// for the Af–Si faces: DLVO's flat plates beside the four variants.
+fn write_balance_table(out: &mut String, ph: f64, curves: &[Curve], a: f64) {
+    for sigma in BALANCE_KPA {
+        let load = load_per_platelet(sigma, a);
+        let _ = writeln!(
+            out,
+            "\npH {ph}, Af–Si faces: exact gap (nm) where a load of σ'πa² = {:.3} nN ({sigma} kPa) comes to rest (`over`: it pushes the pair over its barrier):\n",
+            load * 1e9
+        );
+        let mut head = "| arrangement | facing | DLVO plates |".to_string();
+        for v in Variant::ALL {
+            head += &format!(" {} |", v.name());
+        }
+        let _ = writeln!(out, "{head}\n|---|---|---|---|---|---|---|");
+        let cell = |c: &Curve| {
+            let h = balance_gap(&c.h, &c.u, load);
+            if h.is_nan() {
+                "over".to_string()
+            } else {
+                format!("{:.1}", h * 1e9)
+            }
+        };
+        let mut rows: Vec<&Curve> = curves.iter().filter(|c| c.faces == Faces::AfSi && c.variant.is_none()).collect();
+        rows.dedup_by_key(|c| format!("{:?}", c.arrangement));
+        for d in rows {
+            let label = match d.arrangement {
+                Arrangement::Offset(s) => format!("offset {s} µm"),
+                Arrangement::Tilt(t) => format!("tilt {:.0}°", t.to_degrees()),
+            };
+            let mut line = format!("| {label} | {:.2} | {} |", d.facing_fraction, cell(d));
+            for v in Variant::ALL {
+                if let Some(c) = curves.iter().find(|c| c.faces == Faces::AfSi && c.arrangement == d.arrangement && c.variant == Some(v)) {
+                    line += &format!(" {} |", cell(c));
+                }
+            }
+            let _ = writeln!(out, "{line}");
+        }
+    }
 }
 
 /// The largest energy (kT) and repulsive force (nN) of each approach, a Markdown table per

@@ -29,8 +29,12 @@ fn barrier() -> (f64, f64) {
 }
 
 fn preset_config() -> claymd::config::LoadedConfig {
+    preset_config_of("kaolinite-ph8")
+}
+
+fn preset_config_of(preset: &str) -> claymd::config::LoadedConfig {
     claymd::config::LoadedConfig::from_str(
-        "[system.lattice]\nn = [3, 3, 3]\nspacing = 2.05\n[interaction]\nkind = \"clay\"\npreset = \"kaolinite-ph8\"\n",
+        &format!("[system.lattice]\nn = [3, 3, 3]\nspacing = 2.05\n[interaction]\nkind = \"clay\"\npreset = \"{preset}\"\n"),
         "<t>",
         std::path::Path::new("."),
         "t",
@@ -133,4 +137,44 @@ fn an_attracting_column_falls_into_its_wells_the_same_way_under_every_method() {
     for (lo, hi) in &ends {
         assert!((lo - ends[0].0).abs() < 5e-5 && (hi - ends[0].1).abs() < 5e-5, "{lo}–{hi} vs {:?}", ends[0]);
     }
+}
+
+/// Two coaxial pH 8 columns, one contact 10.5 nm apart (outside the barrier at ≈ 4.9 nm), one
+/// 1.5 nm apart (inside it): the census of `analysis::microfabric` counts both as face–face
+/// pairs with a barrier, one inside, in the fine bins of both gaps; its barrier is the
+/// survey's. At pH 4 the coaxial Si–Af pair has no barrier to be inside.
+#[test]
+fn the_barrier_census_puts_each_contact_on_its_side_of_the_barrier() {
+    use claymd::analysis::microfabric::measure;
+    use claymd::math::Quat;
+    use claymd::system::{Domain, Particles, Species, System};
+    let species = Species::new(DVec3::new(1.0, 1.0, 0.1), 2.6);
+    let pot = claymd::config::clay_potential(&preset_config(), std::slice::from_ref(&species)).unwrap();
+    let mut p = Particles::default();
+    for (k, (x, gap)) in [(4.0, 0.0015), (10.0, 0.0105), (16.0, 0.0155)].into_iter().enumerate() {
+        p.push(2 * k as u64 + 1, 0, DVec3::new(x, 5.0, 5.0), Quat::IDENTITY);
+        p.push(2 * k as u64 + 2, 0, DVec3::new(x, 5.0, 5.2 + gap), Quat::IDENTITY);
+    }
+    let sys =
+        System { particles: p, species: vec![species.clone()], domain: Domain::new(DVec3::ZERO, DVec3::splat(24.0)), step: 0, time: 0.0 };
+    let nl = claymd::neighbor::NeighborList::centre_pairs(&sys, 2.35);
+    let m = measure(&sys, &nl, 0.02, Some(&pot));
+    assert_eq!((m.barrier, m.inside), ([3, 0, 0], [1, 0, 0]), "{m:?}");
+    for (name, h) in [("exact", &m.gaps), ("model", &m.gaps_model)] {
+        let full: Vec<usize> = (0..h.len()).filter(|&k| h[k] != [0; 3]).collect();
+        assert_eq!(full, vec![1, 10, 15], "{name} gap: the 1.5, 10.5 and 15.5 nm contacts: {h:?}");
+        assert!(full.iter().all(|&k| h[k] == [1, 0, 0]), "{name}: {h:?}");
+    }
+    // nearest face–face gaps 1.5, 1.5, 10.5, 10.5, 15.5, 15.5 nm: the nearest-rank median is 10.5
+    assert!((m.ff_nearest_p50 - 0.0105).abs() < 1e-9, "{}", m.ff_nearest_p50);
+    let coaxial = |pot: &claymd::interaction::clay::Clay, gap: f64| {
+        let s = pot.full_site(0, Quat::IDENTITY);
+        pot.evaluate(0, 0, &s, &s, DVec3::new(0.0, 0.0, 0.2 + gap), f64::INFINITY).unwrap().1
+    };
+    let (_, h_survey) = barrier();
+    let hb = pot.barrier_gap(&coaxial(&pot, 0.01), pot.gap_cutoff(0, 0)).expect("pH 8 faces have a barrier");
+    assert!((hb / h_survey - 1.0).abs() < 0.03, "census {hb} µm, survey {h_survey} µm");
+    let pot4 = claymd::config::clay_potential(&preset_config_of("kaolinite-ph4"), &[species]).unwrap();
+    let none = pot4.barrier_gap(&coaxial(&pot4, 0.01), pot4.gap_cutoff(0, 0));
+    assert_eq!(none, None, "pH 4 Si–Af faces attract into contact");
 }

@@ -13,7 +13,9 @@
 //! points. This is a separate pass over the neighbour list, made only when observables are
 //! written, so it costs the dynamics nothing.
 
+use crate::interaction::clay::{Clay, ClaySite};
 use crate::interaction::geometry::exact_gap;
+use crate::interaction::PairInteraction;
 use crate::math::{sym_eigen, DVec3, Sym3};
 use crate::neighbor::NeighborList;
 use crate::system::System;
@@ -22,10 +24,39 @@ use serde::{Deserialize, Serialize};
 
 /// Range of the gap histogram (µm): 0–200 nm.
 pub const H_RANGE: f64 = 0.2;
-/// Width of a histogram bin (µm): 10 nm.
+/// Width of the histogram's fine bins (µm): 1 nm, from 0 to [`H_FINE`].
+pub const H_FINE_BIN: f64 = 0.001;
+/// End of the fine bins (µm): 20 nm, where double-layer barriers and contacts sit.
+pub const H_FINE: f64 = 0.02;
+/// Width of the coarse bins (µm): 10 nm, from [`H_FINE`] to [`H_RANGE`].
 pub const H_BIN: f64 = 0.01;
-/// Number of histogram bins.
-pub const BINS: usize = 20;
+/// Number of fine bins.
+const FINE_BINS: usize = 20;
+/// Number of histogram bins: 20 of 1 nm, then 18 of 10 nm.
+pub const BINS: usize = FINE_BINS + 18;
+
+/// The edges (µm) of histogram bin `k`.
+pub fn bin_edges(k: usize) -> (f64, f64) {
+    if k < FINE_BINS {
+        (k as f64 * H_FINE_BIN, (k + 1) as f64 * H_FINE_BIN)
+    } else {
+        let lo = H_FINE + (k - FINE_BINS) as f64 * H_BIN;
+        (lo, lo + H_BIN)
+    }
+}
+
+/// The bin of gap `h` (µm; a negative gap in the first), or `None` at and beyond [`H_RANGE`].
+pub fn bin_of(h: f64) -> Option<usize> {
+    if h >= H_RANGE || h.is_nan() {
+        return None;
+    }
+    let h = h.max(0.0);
+    Some(if h < H_FINE {
+        ((h / H_FINE_BIN) as usize).min(FINE_BINS - 1)
+    } else {
+        (FINE_BINS + ((h - H_FINE) / H_BIN) as usize).min(BINS - 1)
+    })
+}
 
 /// |ν·n| at and above which a closest point is on the face (45°).
 const FACE_COS: f64 = std::f64::consts::FRAC_1_SQRT_2;
@@ -58,9 +89,21 @@ pub struct Microfabric {
     pub stack_mean: f64,
     /// platelets of the largest face–face stack; 0 when there is none
     pub stack_max: u64,
-    /// pairs per gap bin [k·10, (k+1)·10) nm, k = 0..20, by closest points (ff, ef, ee);
-    /// overlapping pairs (d < 0) are counted in the first bin
-    pub gaps: [[u64; 3]; BINS],
+    /// pairs per bin ([`BINS`] of them) of the exact gap ([`bin_edges`]: 1 nm to 20 nm, then 10 nm to 200 nm), by
+    /// closest points (ff, ef, ee); overlapping pairs (d < 0) are counted in the first bin
+    pub gaps: Vec<[u64; 3]>,
+    /// pairs per bin of the potential's own gap (the Berne–Pechukas gap, or the exact gap
+    /// under `gap = "exact"`), by closest points; pairs within the potential's centre cut-off
+    /// only, a negative gap in the first bin (all zero without the clay potential)
+    pub gaps_model: Vec<[u64; 3]>,
+    /// pairs with exact gap below 200 nm whose energy along the line of centres has a barrier
+    /// ([`Clay::barrier_gap`]), by closest points (zero without the clay potential)
+    pub barrier: [u64; 3],
+    /// of those, the pairs inside their barrier: the potential's gap below the barrier's
+    pub inside: [u64; 3],
+    /// median over the platelets with a face–face neighbour below 200 nm of the exact gap to
+    /// the nearest one (µm; 0 when none has one)
+    pub ff_nearest_p50: f64,
     /// median overlap depth over overlapping pairs (µm; 0 when none overlaps)
     pub overlap_p50: f64,
     /// 99th-percentile overlap depth over overlapping pairs (µm; 0 when none overlaps)
@@ -77,7 +120,11 @@ impl Default for Microfabric {
             cp: [0; 3],
             stack_mean: 0.0,
             stack_max: 0,
-            gaps: [[0; 3]; BINS],
+            gaps: vec![[0; 3]; BINS],
+            gaps_model: vec![[0; 3]; BINS],
+            barrier: [0; 3],
+            inside: [0; 3],
+            ff_nearest_p50: 0.0,
             overlap_p50: 0.0,
             overlap_p99: 0.0,
             overlap_max: 0.0,
@@ -153,10 +200,16 @@ pub fn stacks(n: usize, ff_pairs: &[(u32, u32)]) -> (f64, u64) {
     (big.iter().sum::<u64>() as f64 / big.len() as f64, *big.iter().max().expect("non-empty"))
 }
 
+/// One measured pair of [`measure`]: the partner, the exact geometry, n_i·n_j, and with the
+/// clay potential the potential's gap and whether the pair is inside its barrier (`None`: no
+/// barrier on its line of centres).
+type Measured = (u32, PairGeometry, f64, Option<(f64, Option<bool>)>);
+
 /// The microfabric of `sys` over the pairs within the centre range of `nl` (the pairs of a
 /// plain list; with a gap-aware list, every pair within its r_list, listed anew), counting a
-/// pair as associated when its exact gap is ≤ `h_assoc` (µm).
-pub fn measure(sys: &System, nl: &NeighborList, h_assoc: f64) -> Microfabric {
+/// pair as associated when its exact gap is ≤ `h_assoc` (µm). With the clay potential `clay`,
+/// also the histogram of its own gap and the pairs inside their barriers.
+pub fn measure(sys: &System, nl: &NeighborList, h_assoc: f64, clay: Option<&Clay>) -> Microfabric {
     let n = sys.len();
     let mut out = Microfabric::default();
     if n == 0 {
@@ -183,8 +236,22 @@ pub fn measure(sys: &System, nl: &NeighborList, h_assoc: f64) -> Microfabric {
     let shapes: Vec<Sym3> = (0..n).into_par_iter().map(|k| shape(sys, k)).collect();
     let normals: Vec<DVec3> = (0..n).into_par_iter().map(|k| sys.normal(k)).collect();
     let p = &sys.particles;
-    // per first member, in list order: (j, geometry, n_i·n_j)
-    let rows: Vec<Vec<(u32, PairGeometry, f64)>> = (0..n)
+    let sites: Vec<ClaySite> = match clay {
+        Some(c) => (0..n).into_par_iter().map(|k| c.site(p.kind[k], p.q[k])).collect(),
+        None => Vec::new(),
+    };
+    // the potential's gap of a pair within its centre cut-off, and its place against its barrier
+    let model = |i: usize, j: usize, r: DVec3, exact: f64| -> Option<(f64, Option<bool>)> {
+        let c = clay?;
+        if r.length_squared() > c.params().cutoff * c.params().cutoff {
+            return None;
+        }
+        let (_, info) = c.evaluate(p.kind[i], p.kind[j], &sites[i], &sites[j], r, f64::INFINITY)?;
+        let inside = (exact < H_RANGE).then(|| c.barrier_gap(&info, c.gap_cutoff(p.kind[i], p.kind[j])).map(|hb| info.h < hb)).flatten();
+        Some((info.h, inside))
+    };
+    // per first member, in list order
+    let rows: Vec<Vec<Measured>> = (0..n)
         .into_par_iter()
         .map(|i| {
             let mut row = Vec::new();
@@ -192,17 +259,20 @@ pub fn measure(sys: &System, nl: &NeighborList, h_assoc: f64) -> Microfabric {
                 let j = nl.partner[k] as usize;
                 let r = sys.domain.minimum_image(p.x[j] - p.x[i]);
                 let len = r.length();
-                if len > rim[i] + rim[j] + reach {
-                    continue;
-                }
                 // d is a maximum over directions: its value along r̂ is a lower bound
                 let u = r / len;
-                if len - shapes[i].mul_vec(u).dot(u).sqrt() - shapes[j].mul_vec(u).dot(u).sqrt() > reach {
-                    continue;
-                }
-                let g = classify(&shapes[i], &shapes[j], normals[i], normals[j], r);
-                let c = normals[i].dot(normals[j]);
-                row.push((j as u32, g, c));
+                let near = len <= rim[i] + rim[j] + reach
+                    && len - shapes[i].mul_vec(u).dot(u).sqrt() - shapes[j].mul_vec(u).dot(u).sqrt() <= reach;
+                // the Berne–Pechukas gap can be far below the exact one (an edge-to-face T
+                // touches in it at an exact gap of 0.32 µm), so the potential sees pairs of its own
+                let g = near.then(|| classify(&shapes[i], &shapes[j], normals[i], normals[j], r));
+                let m = model(i, j, r, g.map_or(f64::INFINITY, |g| g.d));
+                let g = match (g, m) {
+                    (Some(g), _) => g,
+                    (None, Some((h, _))) if h < H_RANGE => classify(&shapes[i], &shapes[j], normals[i], normals[j], r),
+                    _ => continue,
+                };
+                row.push((j as u32, g, normals[i].dot(normals[j]), m));
             }
             row
         })
@@ -210,14 +280,28 @@ pub fn measure(sys: &System, nl: &NeighborList, h_assoc: f64) -> Microfabric {
     let (mut p2_sum, mut assoc) = (0.0, 0u64);
     let mut ff_pairs = Vec::new();
     let mut overlaps = Vec::new();
+    let mut ff_nearest = vec![f64::INFINITY; n];
     for (i, row) in rows.iter().enumerate() {
-        for &(j, g, cos) in row {
+        for &(j, g, cos, m) in row {
             let c = g.class as usize;
             if g.d < 0.0 {
                 overlaps.push(-g.d);
             }
-            if g.d < H_RANGE {
-                let bin = ((g.d.max(0.0) / H_BIN) as usize).min(BINS - 1);
+            if let Some((h, inside)) = m {
+                if let Some(bin) = bin_of(h) {
+                    out.gaps_model[bin][c] += 1;
+                }
+                if let Some(inside) = inside {
+                    out.barrier[c] += 1;
+                    out.inside[c] += u64::from(inside);
+                }
+            }
+            if g.d < H_RANGE && g.class == PairClass::FaceFace {
+                for k in [i, j as usize] {
+                    ff_nearest[k] = ff_nearest[k].min(g.d);
+                }
+            }
+            if let Some(bin) = bin_of(g.d) {
                 out.gaps[bin][c] += 1;
             }
             if g.d <= h_assoc {
@@ -234,6 +318,9 @@ pub fn measure(sys: &System, nl: &NeighborList, h_assoc: f64) -> Microfabric {
         out.p2_local = p2_sum / assoc as f64;
     }
     (out.stack_mean, out.stack_max) = stacks(n, &ff_pairs);
+    let mut nearest: Vec<f64> = ff_nearest.into_iter().filter(|d| d.is_finite()).collect();
+    nearest.sort_by(f64::total_cmp);
+    out.ff_nearest_p50 = percentile(&nearest, 50.0);
     overlaps.sort_by(f64::total_cmp);
     out.overlap_p50 = percentile(&overlaps, 50.0);
     out.overlap_p99 = percentile(&overlaps, 99.0);
@@ -311,11 +398,11 @@ mod tests {
     #[test]
     fn the_nematic_order_is_one_aligned_and_near_zero_random() {
         let aligned: Vec<(DVec3, Quat)> = (0..8).map(|k| (DVec3::splat(k as f64), Quat::from_axis_angle(DVec3::Z, k as f64))).collect();
-        let m = measure(&system(&aligned, 40.0), &NeighborList::new(2.25, 0.1), 0.02);
+        let m = measure(&system(&aligned, 40.0), &NeighborList::new(2.25, 0.1), 0.02, None);
         assert!((m.nematic_s - 1.0).abs() < 1e-12, "S = {}", m.nematic_s);
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
         let random: Vec<(DVec3, Quat)> = (0..2000).map(|_| (DVec3::ZERO, crate::math::random_orientation(&mut rng))).collect();
-        let m = measure(&system(&random, 40.0), &NeighborList::new(2.25, 0.1), 0.02);
+        let m = measure(&system(&random, 40.0), &NeighborList::new(2.25, 0.1), 0.02, None);
         // the largest eigenvalue of a sample Q of N random axes is O(1/√N) (≈ 0.03 at N = 2000)
         assert!(m.nematic_s > 0.0 && m.nematic_s < 0.06, "S = {}", m.nematic_s);
     }
@@ -332,12 +419,20 @@ mod tests {
         place.push((DVec3::new(12.0, 12.0, 12.0), Quat::IDENTITY));
         let mut sys = system(&place, 20.0);
         let nl = listed(&mut sys);
-        let m = measure(&sys, &nl, 0.02);
+        let m = measure(&sys, &nl, 0.02, None);
         assert_eq!(m.cp, [4, 1, 0], "three pairs in the stack, one in the pair of two, the T: {:?}", m.cp);
         assert_eq!((m.stack_mean, m.stack_max), (3.0, 4));
         // ⟨P2⟩: four parallel pairs (1) and the T (−½)
         assert!((m.p2_local - (4.0 - 0.5) / 5.0).abs() < 1e-12, "{}", m.p2_local);
-        assert_eq!(m.gaps[1], [4, 1, 0], "every associated gap is 15–18 nm: bin 10–20 nm");
+        // every associated gap is 15–18 nm: fine bins of 1 nm, and none elsewhere
+        let sum = |r: std::ops::Range<usize>| r.fold([0; 3], |a, k| [a[0] + m.gaps[k][0], a[1] + m.gaps[k][1], a[2] + m.gaps[k][2]]);
+        assert_eq!(sum(14..18), [4, 1, 0], "{:?}", m.gaps);
+        assert_eq!(sum(0..14), [0; 3]);
+        assert!((bin_edges(14).0 - 0.014).abs() < 1e-15 && (bin_edges(17).1 - 0.018).abs() < 1e-15);
+        assert_eq!(
+            (bin_of(-0.01), bin_of(0.0195), bin_of(0.02), bin_of(0.1995), bin_of(0.2)),
+            (Some(0), Some(19), Some(20), Some(37), None)
+        );
         assert_eq!((m.overlap_p50, m.overlap_p99, m.overlap_max), (0.0, 0.0, 0.0));
         // a wedge: face–face by closest points, normals 40° apart, is not a stack
         let tilt = Quat::from_axis_angle(DVec3::Y, 40f64.to_radians());
@@ -348,12 +443,12 @@ mod tests {
         let x = 0.99 * s40 * c40 / low;
         let mut wedge = system(&[(DVec3::splat(5.0), Quat::IDENTITY), (DVec3::new(5.0 - x, 5.0, 5.0 + 0.1 + 0.015 + low), tilt)], 20.0);
         let nl = listed(&mut wedge);
-        let m = measure(&wedge, &nl, 0.02);
+        let m = measure(&wedge, &nl, 0.02, None);
         assert_eq!((m.cp, m.stack_max), ([1, 0, 0], 0), "{m:?}");
         // non-stacked platelets far apart: nothing associated, P2 undefined
         let mut far = system(&[(DVec3::splat(2.0), Quat::IDENTITY), (DVec3::splat(9.0), up)], 20.0);
         let nl = listed(&mut far);
-        let m = measure(&far, &nl, 0.02);
+        let m = measure(&far, &nl, 0.02, None);
         assert_eq!((m.cp, m.stack_max), ([0; 3], 0));
         assert!(m.p2_local.is_nan());
     }
@@ -371,7 +466,7 @@ mod tests {
             20.0,
         );
         let nl = listed(&mut sys);
-        let m = measure(&sys, &nl, 0.02);
+        let m = measure(&sys, &nl, 0.02, None);
         assert!((m.overlap_max - 0.05).abs() < 1e-9 && (m.overlap_p99 - 0.05).abs() < 1e-9, "{m:?}");
         assert!((m.overlap_p50 - 0.03).abs() < 1e-9, "{m:?}");
         assert_eq!(m.cp, [1, 0, 1]);

@@ -226,6 +226,24 @@ pub fn approach(h: &[f64], u: &[f64]) -> Approach {
     a
 }
 
+/// The gap (m) at which a pair pushed together by the load `load` (N) comes to rest, from an
+/// energy curve on ascending gaps `h` (m) with energies `u` (J): the largest gap beyond the
+/// barrier (the approach's `h_at_max`) where the repulsion −dU/dh reaches the load. NaN when
+/// the repulsion beyond the barrier never reaches it: the load pushes the pair over, or the
+/// pair attracts at every gap.
+pub fn balance_gap(h: &[f64], u: &[f64], load: f64) -> f64 {
+    let top = approach(h, u).h_at_max;
+    for k in (1..h.len()).rev() {
+        if h[k - 1] < top {
+            break;
+        }
+        if -(u[k] - u[k - 1]) / (h[k] - h[k - 1]) >= load {
+            return (h[k] * h[k - 1]).sqrt();
+        }
+    }
+    f64::NAN
+}
+
 /// One curve of the survey: an arrangement and face pair, DLVO or one model variant.
 #[derive(Clone, Debug)]
 pub struct Curve {
@@ -388,5 +406,21 @@ mod tests {
         // purely attractive: no repulsive force anywhere
         let u: Vec<f64> = h.iter().map(|&x| -(-x / 1e-8).exp()).collect();
         assert!(approach(&h, &u).f_max < 0.0);
+        assert!(balance_gap(&h, &u, 1.0).is_nan());
+    }
+
+    #[test]
+    fn a_load_rests_where_the_repulsion_reaches_it_or_crosses_the_barrier() {
+        let h = gaps(1e-10, 1e-7, 4000);
+        // a pure exponential e^(−h/λ)·w: −dU/dh = (w/λ) e^(−h/λ) = F at h = λ ln(w/(λF))
+        let (lam, w) = (1e-8, 1e-17);
+        let u: Vec<f64> = h.iter().map(|&x| w * (-x / lam).exp() - 3.0 * w * (-x / 1e-9).exp()).collect();
+        let load = 1e-11;
+        let want = lam * (w / (lam * load)).ln();
+        let got = balance_gap(&h, &u, load);
+        assert!((got - want).abs() < 5e-3 * want, "{got:e} vs {want:e}");
+        // above the largest repulsion beyond the barrier the load pushes the pair over
+        let f_max = approach(&h, &u).f_max;
+        assert!(balance_gap(&h, &u, 1.01 * f_max).is_nan() && balance_gap(&h, &u, 0.99 * f_max).is_finite());
     }
 }

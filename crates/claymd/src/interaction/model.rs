@@ -40,6 +40,14 @@ impl Model {
         Model::Clay { pot: Box::new(pot), work: ForceWork::default() }
     }
 
+    /// The clay potential, when the run uses it.
+    pub fn clay_potential(&self) -> Option<&Clay> {
+        match self {
+            Model::GayBerne { .. } => None,
+            Model::Clay { pot, .. } => Some(pot),
+        }
+    }
+
     /// Largest centre–centre cut-off (µm).
     pub fn cutoff(&self) -> f64 {
         match self {

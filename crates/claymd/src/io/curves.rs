@@ -32,6 +32,8 @@ pub struct CurvePoint {
     pub creep: f64,
     /// standard deviation of K0 over the window (0 for a relaxed `fire` state)
     pub k0_std: f64,
+    /// the largest controlled stress of the states judged on the target (kPa)
+    pub peak: f64,
 }
 
 fn sigma_v(p: &CurvePoint) -> f64 {
@@ -41,6 +43,16 @@ fn sigma_h(p: &CurvePoint) -> f64 {
     0.5 * (p.thermo.pressure.xx + p.thermo.pressure.yy)
 }
 /// Association share of kind k: ff/(ff + ef + ee), …: flocculated (edge–face) vs dispersed (face–face).
+/// The share of class `k`'s pairs with a barrier that are inside it (0 when none has one).
+fn inside_share(p: &CurvePoint, k: usize) -> f64 {
+    let m = &p.thermo.micro;
+    if m.barrier[k] > 0 {
+        m.inside[k] as f64 / m.barrier[k] as f64
+    } else {
+        0.0
+    }
+}
+
 fn share(p: &CurvePoint, k: usize) -> f64 {
     let a = p.thermo.assoc;
     let total = a[0] + a[1] + a[2];
@@ -117,6 +129,17 @@ pub const COLUMNS: &[Column<CurvePoint>] = &[
     f!("overlap_p99_nm", "nm", |p| p.thermo.micro.overlap_p99 * 1e3),
     f!("overlap_true_max_nm", "nm", |p| p.thermo.micro.overlap_max * 1e3),
     f!("k0_std", "", |p| p.k0_std),
+    u!("ff_barrier", |p| p.thermo.micro.barrier[0]),
+    u!("ef_barrier", |p| p.thermo.micro.barrier[1]),
+    u!("ee_barrier", |p| p.thermo.micro.barrier[2]),
+    u!("ff_inside", |p| p.thermo.micro.inside[0]),
+    u!("ef_inside", |p| p.thermo.micro.inside[1]),
+    u!("ee_inside", |p| p.thermo.micro.inside[2]),
+    f!("ff_inside_share", "", |p| inside_share(p, 0)),
+    f!("ef_inside_share", "", |p| inside_share(p, 1)),
+    f!("ee_inside_share", "", |p| inside_share(p, 2)),
+    f!("ff_nearest_p50_nm", "nm", |p| p.thermo.micro.ff_nearest_p50 * 1e3),
+    f!("judged_max_kpa", "kPa", |p| p.peak),
 ];
 
 /// Appending writer of `curves.csv`: `CurvesWriter::open(path, COLUMNS)`.
@@ -201,6 +224,7 @@ mod tests {
             ke_ratio: 0.0,
             creep: 0.0,
             k0_std: 0.0,
+            peak: 100.2,
         };
         w.write(&p).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();

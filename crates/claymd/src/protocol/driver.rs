@@ -299,12 +299,12 @@ impl Driver {
             }
             Some(it) => fire_judge(&mut self.sim, &mut sch.state, tg, it)?,
         };
-        let (converged, means, steps) = match outcome {
+        let (converged, means, steps, peak) = match outcome {
             Outcome::Running => return Ok(StageEvent::Running),
             Outcome::BudgetSpent { means } => return Ok(StageEvent::BudgetSpent(self.budget_message(means))),
-            Outcome::Closed { converged, means, steps } => (converged, means, steps),
+            Outcome::Closed { converged, means, steps, peak } => (converged, means, steps, peak),
         };
-        self.write_row(converged, means, steps)
+        self.write_row(converged, means, steps, peak)
     }
 
     /// The message of a target that spent its budget: which target, its criteria, how to go on.
@@ -328,7 +328,7 @@ impl Driver {
     }
 
     /// A target closed: its row of curves.csv, then the next target (or the end).
-    fn write_row(&mut self, converged: bool, means: Equilibrium, steps: u64) -> Result<StageEvent> {
+    fn write_row(&mut self, converged: bool, means: Equilibrium, steps: u64, peak: f64) -> Result<StageEvent> {
         let Some(sch) = &mut self.schedule else { return Ok(StageEvent::Done) };
         // the state has moved on: the closed target is the one before
         let tg = &self.plan.targets[sch.state.target - 1];
@@ -355,6 +355,7 @@ impl Driver {
             ke_ratio: means.ke_ratio,
             creep: means.creep,
             k0_std: means.state.map_or(0.0, |w| w.k0_std),
+            peak,
         })?;
         let next = self.plan.targets.get(sch.state.target);
         self.stage_ended = next.is_none_or(|n| n.stage != tg.stage);
@@ -517,6 +518,7 @@ fn box_dof(tg: &Target) -> Option<BoxDof> {
 /// ([model: quasi-static loading](../../../docs/model.md#quasi-static-loading)).
 fn fire_box_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: FireIteration) -> Outcome {
     st.steps += 1;
+    st.judged(it.stress);
     let means = Equilibrium {
         stress: it.stress,
         force_ratio: it.force_ratio,
@@ -569,16 +571,17 @@ fn fire_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: FireIt
     if !(relaxed || it.stuck || cut_short) {
         return Ok(match st.budget(tg, means) {
             // a target closed unconverged (`on_budget = "continue"`) is reported at rest
-            Outcome::Closed { converged, steps, .. } => {
+            Outcome::Closed { converged, steps, peak, .. } => {
                 sim.come_to_rest();
                 means.stress = measured(sim);
-                Outcome::Closed { converged, means, steps }
+                Outcome::Closed { converged, means, steps, peak: peak.max(means.stress) }
             }
             o => o,
         });
     }
     sim.come_to_rest();
     means.stress = measured(sim);
+    st.judged(means.stress);
     if relaxed && tg.met(&means, means.stress) {
         return Ok(st.close(true, means));
     }

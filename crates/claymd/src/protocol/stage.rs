@@ -112,6 +112,10 @@ pub struct StageState {
     pub window: Window,
     /// the increments and relaxation of a quasi-static (`fire`) target
     pub quasi_static: QuasiStatic,
+    /// the largest controlled stress of the states judged on it so far (kPa; 0 until one is
+    /// compressive): every step of `dynamics`, every relaxed state of `fire`, every
+    /// iteration of `fire-box`
+    pub peak: f64,
 }
 
 /// Window means of the equilibrium criteria.
@@ -178,6 +182,8 @@ pub enum Outcome {
         means: Equilibrium,
         /// steps spent on it
         steps: u64,
+        /// the largest controlled stress judged on it (kPa; [`StageState::peak`])
+        peak: f64,
     },
     /// the budget is spent and `on_budget = "stop"`: the target stays open (a resumed run
     /// with a larger budget continues it)
@@ -224,6 +230,7 @@ impl StageState {
     /// `on_budget = "continue"`. A closed target moves the state on to the next one.
     pub fn record(&mut self, tg: &Target, s: WindowSample) -> Outcome {
         self.steps += 1;
+        self.judged(s.stress);
         self.window.push(&s, tg.window);
         let full = self.window.full(tg.window);
         let means = self.means(tg);
@@ -245,17 +252,23 @@ impl StageState {
         }
     }
 
+    /// Note the controlled stress of a state the target is judged on (its [`peak`](Self::peak)).
+    pub fn judged(&mut self, stress: f64) {
+        self.peak = self.peak.max(stress);
+    }
+
     /// Close the current target and move on; the stiffness estimate carries over.
     pub fn close(&mut self, converged: bool, means: Equilibrium) -> Outcome {
-        let steps = self.steps;
+        let (steps, peak) = (self.steps, self.peak);
         let stiffness = self.quasi_static.stiffness;
         *self = StageState {
             target: self.target + 1,
             steps: 0,
             window: Window::default(),
             quasi_static: QuasiStatic { stiffness, ..QuasiStatic::default() },
+            peak: 0.0,
         };
-        Outcome::Closed { converged, means, steps }
+        Outcome::Closed { converged, means, steps, peak }
     }
 }
 
@@ -401,7 +414,7 @@ mod tests {
         assert_eq!(st.record(&tg, sample(10.0, 0.0)), Outcome::Running);
         assert_eq!(st.record(&tg, sample(10.0, 0.0)), Outcome::Running);
         match st.record(&tg, sample(10.0, 0.0)) {
-            Outcome::Closed { converged, steps, means } => {
+            Outcome::Closed { converged, steps, means, .. } => {
                 assert!(converged);
                 assert_eq!(steps, 7);
                 assert_eq!(means.force_ratio, 0.0);

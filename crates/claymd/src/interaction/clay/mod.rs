@@ -123,6 +123,21 @@ pub struct ClaySite {
     pub n: DVec3,
 }
 
+/// The domain blend w_i w_j U_αβ + w_i(1−w_j) U_αE + (1−w_i) w_j U_Eβ + (1−w_i)(1−w_j) U_EE of
+/// the four radial values `[αβ, αE, Eβ, EE]` (or of their derivatives) at the face weights
+/// (w_i, w_j).
+#[inline(always)]
+fn blend(wi: f64, wj: f64, v: [f64; 4]) -> f64 {
+    let (fi, fj) = (1.0 - wi, 1.0 - wj);
+    wi * wj * v[0] + wi * fj * v[1] + fi * wj * v[2] + fi * fj * v[3]
+}
+
+/// Points per e-fold of the gap in the barrier search of [`Clay::barrier_gap`] (a grid ratio
+/// of 1.02: the barrier's place to 2 %).
+const BARRIER_POINTS_PER_E: f64 = 50.0;
+/// Smallest gap of the barrier search (µm): 0.05 nm.
+const BARRIER_H_MIN: f64 = 5e-5;
+
 fn index(p: DomainPair) -> usize {
     DomainPair::ALL.iter().position(|&q| q == p).expect("listed")
 }
@@ -188,6 +203,42 @@ impl Clay {
     /// The parameters.
     pub fn params(&self) -> &ClayParams {
         &self.p
+    }
+
+    /// The energy of an evaluated pair along its line of centres, per η₁₂χ₁₂, at the gap `h`
+    /// (µm) of the potential's own gap coordinate: the domain blend of the radial functions
+    /// with the pair's face weights and faces ([`ClayPairInfo`]). With the orientations fixed,
+    /// moving the pair along r̂ changes only h (both weight models take their directions from
+    /// r̂ or from G⁻¹r̂, and η₁₂χ₁₂ > 0 from r̂), so this is the pair's energy profile up to a
+    /// positive factor.
+    pub fn line_energy(&self, info: &ClayPairInfo, h: f64) -> f64 {
+        let (alpha, beta) = info.faces;
+        let rad = |a: Domain, b: Domain| self.radial_of[a as usize][b as usize].eval(h).0;
+        blend(info.w.0, info.w.1, [rad(alpha, beta), rad(alpha, Domain::E), rad(Domain::E, beta), rad(Domain::E, Domain::E)])
+    }
+
+    /// The gap (µm) of the barrier on an evaluated pair's line of centres: the highest local
+    /// maximum of [`Clay::line_energy`] on a log grid from 0.05 nm to `h_max`, or `None` when
+    /// the profile has no interior maximum there (a pair attracted into contact, or repelled
+    /// at every gap). A pair whose gap is below it has crossed its barrier.
+    pub fn barrier_gap(&self, info: &ClayPairInfo, h_max: f64) -> Option<f64> {
+        if h_max <= BARRIER_H_MIN || h_max.is_nan() {
+            return None;
+        }
+        let n = ((h_max / BARRIER_H_MIN).ln() * BARRIER_POINTS_PER_E).ceil() as usize;
+        let ratio = (h_max / BARRIER_H_MIN).powf(1.0 / n as f64);
+        let (mut best, mut prev2, mut prev) = (None::<(f64, f64)>, f64::NAN, (f64::NAN, f64::NAN));
+        let mut h = BARRIER_H_MIN;
+        for _ in 0..=n {
+            let u = self.line_energy(info, h);
+            // prev is a local maximum when it rises from prev2 and does not rise to u
+            if prev.1 > prev2 && prev.1 >= u && best.is_none_or(|b| prev.1 > b.1) {
+                best = Some(prev);
+            }
+            (prev2, prev) = (prev.1, (h, u));
+            h *= ratio;
+        }
+        best.map(|b| b.0)
     }
 
     /// The largest gap cut-off r_c − d_e over the type pairs (µm).
@@ -484,8 +535,8 @@ impl Clay {
         let (u_eb, d_eb) = rad(Domain::E, beta);
         let (u_ee, d_ee) = rad(Domain::E, Domain::E);
         let (fi, fj) = (1.0 - wi, 1.0 - wj);
-        let u = wi * wj * u_ab + wi * fj * u_ae + fi * wj * u_eb + fi * fj * u_ee;
-        let du = wi * wj * d_ab + wi * fj * d_ae + fi * wj * d_eb + fi * fj * d_ee;
+        let u = blend(wi, wj, [u_ab, u_ae, u_eb, u_ee]);
+        let du = blend(wi, wj, [d_ab, d_ae, d_eb, d_ee]);
         let du_dwi = wj * u_ab + fj * u_ae - wj * u_eb - fj * u_ee;
         let du_dwj = wi * u_ab - wi * u_ae + fi * u_eb - fi * u_ee;
 

@@ -603,7 +603,7 @@ impl Simulation {
     /// take a pass over the pairs with the exact gap (what the written rows carry).
     pub fn thermo_with_microfabric(&self) -> Thermo {
         let mut t = self.thermo();
-        t.micro = analysis::microfabric::measure(&self.system, &self.nl, self.model.h_assoc());
+        t.micro = analysis::microfabric::measure(&self.system, &self.nl, self.model.h_assoc(), self.model.clay_potential());
         t
     }
 
