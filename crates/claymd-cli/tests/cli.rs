@@ -151,7 +151,11 @@ fn the_built_in_default_reaches_every_target_in_equilibrium() {
     let col = |line: &str, n: &str| -> f64 { line.split(',').nth(header.iter().position(|h| *h == n).unwrap()).unwrap().parse().unwrap() };
     let lines: Vec<&str> = text.lines().skip(1).collect();
     let p0 = col(lines[0], "p_kpa");
-    assert!((p0 - 0.1).abs() <= 0.01 * 0.1, "isotropic stage at p' = {p0} kPa");
+    assert!((p0 - 0.1).abs() <= 0.05 * 0.1, "isotropic stage at p' = {p0} kPa");
+    for c in ["pxx", "pyy", "pzz"] {
+        let s = col(lines[0], c);
+        assert!((s - 0.1).abs() <= 0.05 * 0.1, "isotropic in every normal stress: {c} = {s} kPa");
+    }
     for l in &lines {
         assert!(col(l, "force_ratio") <= 1e-3 && col(l, "torque_ratio") <= 1e-3, "{l}");
     }

@@ -224,6 +224,52 @@ fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The rows of a curves.csv by column name.
+fn curve_rows(path: &std::path::Path) -> Vec<std::collections::HashMap<String, f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines.map(|l| header.iter().zip(l.split(',')).map(|(h, v)| (h.to_string(), v.parse::<f64>().unwrap_or(f64::NAN))).collect()).collect()
+}
+
+#[test]
+fn a_held_target_is_reached_as_without_hold_then_held_and_resumes_bitwise() {
+    use std::sync::atomic::AtomicBool;
+    let prov = claymd::io::provenance::Provenance::default();
+    let never = AtomicBool::new(false);
+    let (dir0, lc0) = staged_config(&["stage[2].targets_kpa=[0.14]"]);
+    let mut free = lc0.start(&dir0.join("a"), false, &prov).unwrap();
+    free.run(&never, &mut |_, _| {}).unwrap();
+    let (dir, lc) = staged_config(&["stage[2].targets_kpa=[0.14]", "stage[1].hold=400", "stage[2].hold=300"]);
+    let mut a = lc.start(&dir.join("a"), false, &prov).unwrap();
+    a.run(&never, &mut |_, _| {}).unwrap();
+    let (r0, r) = (curve_rows(&dir0.join("a/curves.csv")), curve_rows(&dir.join("a/curves.csv")));
+    assert_eq!((r0.len(), r.len()), (2, 2));
+    // both targets converge without a hold (the schedule's first test)
+    assert_eq!((r0[0]["converged"], r0[1]["converged"]), (1.0, 1.0));
+    assert_eq!((r0[0]["hold_steps"], r0[0]["hold_creep"]), (0.0, 0.0));
+    // the isotropic target is reached in the same steps at the same void ratio as without a
+    // hold; its row is written 400 steps later, with the creep over the hold
+    assert_eq!(r[0]["steps"], r0[0]["steps"]);
+    assert_eq!(r[0]["hold_steps"], 400.0);
+    let e_reached = r[0]["e"] - r[0]["hold_creep"];
+    assert!((e_reached - r0[0]["e"]).abs() <= 1e-12 * r0[0]["e"], "reached at e = {e_reached}, without hold {}", r0[0]["e"]);
+    assert!(r[0]["hold_creep"] != 0.0, "the servo keeps straining the box over the hold");
+    eprintln!(
+        "isotropic: reached at e = {e_reached}, creep {:e} over the hold; oedometer creep {:e}",
+        r[0]["hold_creep"], r[1]["hold_creep"]
+    );
+    // every step is a target's or a hold's
+    let held: f64 = r.iter().map(|x| if x["converged"] == 1.0 { x["hold_steps"] } else { 0.0 }).sum();
+    let steps: f64 = r.iter().map(|x| x["steps"]).sum();
+    assert_eq!(a.sim().system().step as f64, steps + held, "steps {steps} + held {held}");
+    // interrupted inside the first hold and resumed, the run ends identically
+    let at = r[0]["steps"] as u64 + 150;
+    assert_resumes_bitwise(&lc, &dir, &a, at, &["curves.csv", "thermo.csv", "dump.lammpstrj"]);
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&dir0);
+}
+
 #[test]
 fn the_equilibrium_criteria_hold_a_target_open() {
     // the isotropic target of the schedule above converges on stress alone (previous test);

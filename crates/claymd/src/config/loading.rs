@@ -99,6 +99,14 @@ pub struct StageConfig {
     /// normal stress on its own (`each-axis`)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub servo: Option<IsotropicServo>,
+    /// `dynamics` only: steps each reached target is held under its servo before its row is
+    /// written (the creep over the hold is reported; 0: no hold)
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub hold: u64,
+}
+
+fn is_zero(x: &u64) -> bool {
+    *x == 0
 }
 
 /// What an isotropic stage servoes the box on (docs/config.md#stage).

@@ -241,6 +241,7 @@ mod tests {
             from: None,
             friction: None,
             servo: None,
+            hold: 0,
         };
         let t = st.targets();
         // 0.1 → 200: 3.30 decades at ≥ 10 per decade = 34 even steps; 200 → 10: 14; 10 → 1000: 20

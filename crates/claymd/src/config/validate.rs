@@ -308,6 +308,9 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
                 p.push(format!("{base}.inertial_number"), i, "must be in (0, 1]");
             }
         }
+        if st.hold > 0 && (st.relax.is_fire() || st.kind == StageKind::Prepare) {
+            p.push(format!("{base}.hold"), st.hold, "only the targets of a relax = \"dynamics\" stage are held (0: no hold)");
+        }
         if st.from.is_some() && st.kind != StageKind::Prepare {
             p.push(format!("{base}.from"), "(given)", "only a prepare stage takes its sample from another run");
         }

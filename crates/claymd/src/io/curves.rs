@@ -34,6 +34,10 @@ pub struct CurvePoint {
     pub k0_std: f64,
     /// the largest controlled stress of the states judged on the target (kPa)
     pub peak: f64,
+    /// steps the reached target was held under its servo before this row (0: no hold)
+    pub hold_steps: u64,
+    /// the void ratio when the target was reached, if it was held
+    pub e_reached: Option<f64>,
 }
 
 fn sigma_v(p: &CurvePoint) -> f64 {
@@ -140,6 +144,8 @@ pub const COLUMNS: &[Column<CurvePoint>] = &[
     f!("ee_inside_share", "", |p| inside_share(p, 2)),
     f!("ff_nearest_p50_nm", "nm", |p| p.thermo.micro.ff_nearest_p50 * 1e3),
     f!("judged_max_kpa", "kPa", |p| p.peak),
+    u!("hold_steps", |p| p.hold_steps),
+    f!("hold_creep", "", |p| p.e_reached.map_or(0.0, |e| p.thermo.void_ratio - e)),
 ];
 
 /// Appending writer of `curves.csv`: `CurvesWriter::open(path, COLUMNS)`.
@@ -225,6 +231,8 @@ mod tests {
             creep: 0.0,
             k0_std: 0.0,
             peak: 100.2,
+            hold_steps: 0,
+            e_reached: None,
         };
         w.write(&p).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();

@@ -10,7 +10,7 @@
 use super::plan::Plan;
 use super::plan::{OnTension, RelaxMethod, Target};
 use super::simulation::{BoxDof, FireIteration, Restored, Simulation};
-use super::stage::{Equilibrium, Outcome, StageState, WindowSample};
+use super::stage::{Equilibrium, Held, Outcome, StageState, WindowSample};
 use super::state::{OutputLengths, RunState};
 use crate::analysis::Thermo;
 use crate::control::ControlMode;
@@ -231,8 +231,11 @@ impl Driver {
     /// Point the servo and the friction at the current target of the schedule (a plain run,
     /// or a finished schedule, keeps the top-level friction).
     fn apply_target(&mut self) -> Result<()> {
-        let current =
-            self.schedule.as_ref().and_then(|s| self.plan.targets.get(s.state.target).map(|t| (s.state.target, s.state.steps, t)));
+        // a held target keeps its servo and friction until its hold ends (also on resume)
+        let current = self.schedule.as_ref().and_then(|s| {
+            let k = s.state.target - usize::from(s.state.held.is_some());
+            self.plan.targets.get(k).map(|t| (k, s.state.steps, t))
+        });
         let friction = match current {
             Some((_, _, tg)) => &self.plan.stage_friction[tg.stage],
             None => &self.plan.friction,
@@ -248,7 +251,11 @@ impl Driver {
             }
             // upper bound for progress: the steps so far plus every remaining budget (at
             // least one step while a target is open, to close it)
-            let remaining: u64 = self.plan.targets[k..].iter().map(|t| t.max_steps).sum::<u64>().saturating_sub(steps);
+            let held = self.schedule.as_ref().and_then(|s| s.state.held).map_or(0, |h| h.remaining);
+            let remaining: u64 = match held {
+                0 => self.plan.targets[k..].iter().map(|t| t.max_steps + t.hold).sum::<u64>().saturating_sub(steps),
+                h => h + self.plan.targets[k + 1..].iter().map(|t| t.max_steps + t.hold).sum::<u64>(),
+            };
             self.total_steps = self.sim.system().step + remaining.max(1);
         }
         Ok(())
@@ -256,7 +263,11 @@ impl Driver {
 
     /// The current target when it is reached by FIRE relaxation.
     fn fire_target(&self) -> bool {
-        self.schedule.as_ref().and_then(|s| self.plan.targets.get(s.state.target)).is_some_and(|t| t.relax.is_fire())
+        self.schedule
+            .as_ref()
+            .filter(|s| s.state.held.is_none())
+            .and_then(|s| self.plan.targets.get(s.state.target))
+            .is_some_and(|t| t.relax.is_fire())
     }
 
     /// One step of a `fire` target: one iteration of its relaxation (started if none is in
@@ -275,6 +286,18 @@ impl Driver {
     /// met (or its budget is spent), writing its row of curves.csv.
     fn stage_step(&mut self, fire: Option<FireIteration>) -> Result<StageEvent> {
         let Some(sch) = &mut self.schedule else { return Ok(StageEvent::Running) };
+        // a reached target held under its servo: its row when the hold ends
+        if let Some(h) = &mut sch.state.held {
+            h.remaining -= 1;
+            if h.remaining > 0 {
+                return Ok(StageEvent::Running);
+            }
+            let h = sch.state.held.take().expect("held");
+            let hold = self.plan.targets[sch.state.target - 1].hold;
+            // the row reports the held state itself, not the window it was reached with
+            let means = Equilibrium { state: None, ..h.means };
+            return self.write_row(h.converged, means, h.steps, h.peak, Some((hold, h.e_reached)));
+        }
         let Some(tg) = self.plan.targets.get(sch.state.target) else { return Ok(StageEvent::Done) };
         let outcome = match fire {
             None => {
@@ -304,7 +327,13 @@ impl Driver {
             Outcome::BudgetSpent { means } => return Ok(StageEvent::BudgetSpent(self.budget_message(means))),
             Outcome::Closed { converged, means, steps, peak } => (converged, means, steps, peak),
         };
-        self.write_row(converged, means, steps, peak)
+        if converged && tg.hold > 0 {
+            let sim = &self.sim;
+            let e_reached = sim.system().domain.volume() / sim.system().solids_volume() - 1.0;
+            sch.state.held = Some(Held { remaining: tg.hold, e_reached, converged, means, steps, peak });
+            return Ok(StageEvent::Running);
+        }
+        self.write_row(converged, means, steps, peak, None)
     }
 
     /// The message of a target that spent its budget: which target, its criteria, how to go on.
@@ -327,8 +356,9 @@ impl Driver {
         )
     }
 
-    /// A target closed: its row of curves.csv, then the next target (or the end).
-    fn write_row(&mut self, converged: bool, means: Equilibrium, steps: u64, peak: f64) -> Result<StageEvent> {
+    /// A target closed: its row of curves.csv, then the next target (or the end). `hold` is
+    /// the hold it was held for and the void ratio when it was reached, if it was held.
+    fn write_row(&mut self, converged: bool, means: Equilibrium, steps: u64, peak: f64, hold: Option<(u64, f64)>) -> Result<StageEvent> {
         let Some(sch) = &mut self.schedule else { return Ok(StageEvent::Done) };
         // the state has moved on: the closed target is the one before
         let tg = &self.plan.targets[sch.state.target - 1];
@@ -356,6 +386,8 @@ impl Driver {
             creep: means.creep,
             k0_std: means.state.map_or(0.0, |w| w.k0_std),
             peak,
+            hold_steps: hold.map_or(0, |h| h.0),
+            e_reached: hold.map(|h| h.1),
         })?;
         let next = self.plan.targets.get(sch.state.target);
         self.stage_ended = next.is_none_or(|n| n.stage != tg.stage);

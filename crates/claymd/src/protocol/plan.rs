@@ -98,6 +98,8 @@ pub struct Target {
     pub relax_iterations: u64,
     /// `fire`: what a judged state under tension does
     pub on_tension: OnTension,
+    /// `dynamics`: steps the reached target is held under its servo before its row is written
+    pub hold: u64,
 }
 
 impl Target {

@@ -116,10 +116,30 @@ pub struct StageState {
     /// compressive): every step of `dynamics`, every relaxed state of `fire`, every
     /// iteration of `fire-box`
     pub peak: f64,
+    /// the target before this one, reached and now held under its servo (`hold`); its row is
+    /// written when the hold ends
+    pub held: Option<Held>,
+}
+
+/// A reached target held under its servo before its row is written.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Held {
+    /// steps of the hold still to go
+    pub remaining: u64,
+    /// the void ratio when the target was reached
+    pub e_reached: f64,
+    /// how the target closed: converged, its window means, steps and judged peak
+    pub converged: bool,
+    /// the window means it was reached with
+    pub means: Equilibrium,
+    /// steps spent reaching it
+    pub steps: u64,
+    /// the largest controlled stress judged on it (kPa)
+    pub peak: f64,
 }
 
 /// Window means of the equilibrium criteria.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Equilibrium {
     /// mean controlled stress (kPa)
     pub stress: f64,
@@ -137,7 +157,7 @@ pub struct Equilibrium {
 }
 
 /// Window means of the state (dynamics targets).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct WindowState {
     /// mean stress tensor (kPa)
     pub pressure: Sym3,
@@ -267,6 +287,7 @@ impl StageState {
             window: Window::default(),
             quasi_static: QuasiStatic { stiffness, ..QuasiStatic::default() },
             peak: 0.0,
+            held: None,
         };
         Outcome::Closed { converged, means, steps, peak }
     }
@@ -393,6 +414,7 @@ mod tests {
             strain_increment: 0.01,
             relax_iterations: 100,
             on_tension: crate::config::OnTension::FireBox,
+            hold: 0,
         }
     }
 
