@@ -918,3 +918,24 @@ fn every_example_configuration_validates() {
     }
     assert!(checked >= 12, "only {checked} example configurations found");
 }
+
+#[test]
+fn every_example_run_config_validates() {
+    // sweep files (a `config = ` line, no sample of their own) are checked by the sweep tests
+    let root = repo().join("examples");
+    let mut checked = 0;
+    for rel in files_under(&root) {
+        let path = root.join(&rel);
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        if !text.lines().any(|l| l.starts_with("[system") || l.starts_with("[interaction]")) {
+            continue;
+        }
+        let o = claymd(&["validate", path.to_str().unwrap()], &repo());
+        assert!(o.status.success(), "{}: {}", rel.display(), stderr(&o));
+        checked += 1;
+    }
+    assert!(checked >= 15, "only {checked} example run configs");
+}
