@@ -4,6 +4,7 @@
 use crate::plot::{self, Series, PALETTE};
 use claymd::config::parameter_file;
 use claymd::dlvo::calibrate::{calibrate, CalibrationSettings, CoreRule, FitRule};
+use claymd::dlvo::surfaces::KAOLINITE_TABLE_MV;
 use claymd::dlvo::{DlvoModel, DomainPair, EdlModel, Extrema, SurfacePotentials};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -44,9 +45,19 @@ enum Edl {
 
 impl DlvoArgs {
     fn model(&self) -> Result<DlvoModel, claymd::Error> {
-        let bad = |m: String| claymd::Error::Unsupported(m);
+        let bad = |m: String| claymd::Error::Argument(m);
         if !(self.ph.is_finite() && (0.0..=14.0).contains(&self.ph)) {
             return Err(bad(format!("--ph {}: must be in [0, 14]", self.ph)));
+        }
+        // the built-in table spans its first and last pH; beyond them it would only repeat an end
+        let (lo, hi) = (KAOLINITE_TABLE_MV[0].0, KAOLINITE_TABLE_MV[KAOLINITE_TABLE_MV.len() - 1].0);
+        let explicit = self.psi_si.is_some() && self.psi_af.is_some() && self.psi_e.is_some();
+        if !(lo..=hi).contains(&self.ph) && !explicit {
+            return Err(bad(format!(
+                "--ph {}: the built-in kaolinite surface potentials cover pH {lo}–{hi} (linear in pH between); \
+                 outside that range give all three of --psi-si-mV, --psi-af-mV and --psi-e-mV",
+                self.ph
+            )));
         }
         if !(self.salt_mm.is_finite() && self.salt_mm > 0.0 && self.salt_mm <= 5000.0) {
             return Err(bad(format!("--salt-mM {}: must be in (0, 5000]", self.salt_mm)));
@@ -200,10 +211,10 @@ enum Core {
 /// `claymd calibrate`.
 pub fn calibrate_cmd(a: CalibrateArgs) -> Result<ExitCode, claymd::Error> {
     if a.gap != "berne-pechukas" && a.gap != "exact" {
-        return Err(claymd::Error::Unsupported(format!("--gap {}: must be berne-pechukas or exact", a.gap)));
+        return Err(claymd::Error::Argument(format!("--gap {}: must be berne-pechukas or exact", a.gap)));
     }
     if !(a.h_th_nm > a.h_v_nm && a.h_th_nm > 0.0 && a.h_th_nm < 30.0) {
-        return Err(claymd::Error::Unsupported(format!("--h-th-nm {} must be in (h_v, 30) nm (h_v = {})", a.h_th_nm, a.h_v_nm)));
+        return Err(claymd::Error::Argument(format!("--h-th-nm {} must be in (h_v, 30) nm (h_v = {})", a.h_th_nm, a.h_v_nm)));
     }
     let m = a.dlvo.model()?;
     let s = CalibrationSettings {

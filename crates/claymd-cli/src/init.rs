@@ -55,7 +55,7 @@ pub fn run(a: InitArgs) -> Result<ExitCode, claymd::Error> {
     }
     let name = a.example.as_deref().unwrap_or("default");
     let Some((_, _, text, data)) = EXAMPLES.iter().find(|e| e.0 == name) else {
-        return Err(claymd::Error::Unsupported(format!(
+        return Err(claymd::Error::Argument(format!(
             "no example `{name}`; choose one of: {}",
             EXAMPLES.iter().map(|e| e.0).collect::<Vec<_>>().join(", ")
         )));
@@ -71,7 +71,7 @@ pub fn run(a: InitArgs) -> Result<ExitCode, claymd::Error> {
     }
     for (p, _) in &files {
         if p.exists() && !a.force {
-            return Err(claymd::Error::Unsupported(format!("{} exists; pass --force to overwrite", p.display())));
+            return Err(claymd::Error::Argument(format!("{} exists; pass --force to overwrite it", p.display())));
         }
     }
     std::fs::create_dir_all(&dir).map_err(|e| claymd::Error::io(&dir, e))?;

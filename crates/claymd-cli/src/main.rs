@@ -21,10 +21,25 @@ mod render;
 mod slurm;
 mod sweep;
 
+/// The exit codes, as `--help` lists them.
+const EXIT_CODES: &str = "Exit codes:
+  0    finished
+  1    an error: a bad configuration, a missing or unreadable file, a failed output
+  2    a usage error: unknown command, flag or value (printed with the usage)
+  3    a stage target spent its step budget without equilibrium (a checkpoint is kept)
+  4    the run blew up: non-finite forces or a particle jumping (the last good checkpoint is kept)
+  130  interrupted by Ctrl-C, SIGTERM or SIGHUP after writing a checkpoint";
+/// Exit code of a run that blew up (see [`EXIT_CODES`]).
+const EXIT_UNSTABLE: u8 = 4;
+/// Exit code of a target that spent its budget.
+const EXIT_BUDGET: u8 = 3;
+/// Exit code of an interrupted run.
+const EXIT_INTERRUPTED: u8 = 130;
+
 /// Particle-scale molecular dynamics of clay platelets (rigid ellipsoids, Gay-Berne-type
 /// potentials, LAMMPS `units micro`: µm, pg, µs, energy 1e-15 J, pressure kPa).
 #[derive(Parser)]
-#[command(name = "claymd", version, about, long_about = None)]
+#[command(name = "claymd", version, about, long_about = None, after_help = EXIT_CODES)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -124,7 +139,7 @@ fn interrupt_flag() -> Arc<AtomicBool> {
     let _ = ctrlc::set_handler(move || {
         if f.swap(true, Ordering::SeqCst) {
             eprintln!("\nsecond interrupt: exiting without a checkpoint");
-            std::process::exit(130);
+            std::process::exit(EXIT_INTERRUPTED.into());
         }
         eprintln!("\ninterrupt (Ctrl-C or SIGTERM): writing a checkpoint and stopping (again to abort)");
     });
@@ -179,7 +194,7 @@ fn drive(mut d: Driver, flag: Arc<AtomicBool>, dir: &Path, quiet: bool, watch: b
         Err(e @ claymd::Error::Unstable { .. }) => {
             eprintln!("error: {e}");
             eprintln!("the last good checkpoint is kept in {}", dir.join("checkpoint.bin").display());
-            return Ok(ExitCode::from(2));
+            return Ok(ExitCode::from(EXIT_UNSTABLE));
         }
         Err(e) => return Err(e),
     };
@@ -210,11 +225,11 @@ fn drive(mut d: Driver, flag: Arc<AtomicBool>, dir: &Path, quiet: bool, watch: b
     }
     if summary.reason == StopReason::Interrupted {
         eprintln!("interrupted at step {}; continue with: claymd resume {}", summary.step, dir.display());
-        return Ok(ExitCode::from(130));
+        return Ok(ExitCode::from(EXIT_INTERRUPTED));
     }
     if summary.reason == StopReason::BudgetSpent {
         eprintln!("error: {}", summary.message.as_deref().unwrap_or("a target spent its step budget"));
-        return Ok(ExitCode::from(3));
+        return Ok(ExitCode::from(EXIT_BUDGET));
     }
     Ok(ExitCode::SUCCESS)
 }

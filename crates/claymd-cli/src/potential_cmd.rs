@@ -37,7 +37,7 @@ fn preset(ph: f64) -> Result<claymd::interaction::clay::ClayParams, claymd::Erro
     } else if ph == 8.0 {
         "kaolinite-ph8"
     } else {
-        return Err(claymd::Error::Unsupported(format!("--ph {ph}: must be 4 or 8 (the built-in presets)")));
+        return Err(claymd::Error::Argument(format!("--ph {ph}: must be 4 or 8 (the built-in presets)")));
     };
     let text = format!("[system.lattice]\nn = [3, 3, 3]\nspacing = 2.05\n[interaction]\nkind = \"clay\"\npreset = \"{name}\"\n");
     let lc = LoadedConfig::from_str(&text, "<check-potential>", Path::new("."), "check-potential", &[])?;
@@ -63,12 +63,12 @@ fn variant_name(c: &Curve) -> String {
 pub fn run(a: CheckPotentialArgs) -> Result<ExitCode, claymd::Error> {
     for &s in &a.offsets {
         if !(s.is_finite() && (0.0..2.0).contains(&s)) {
-            return Err(claymd::Error::Unsupported(format!("--offsets {s}: each must be in [0, 2) µm")));
+            return Err(claymd::Error::Argument(format!("--offsets {s}: each must be in [0, 2) µm")));
         }
     }
     for &t in &a.tilts {
         if !(t.is_finite() && (0.0..=60.0).contains(&t)) {
-            return Err(claymd::Error::Unsupported(format!("--tilts-deg {t}: each must be in [0, 60]")));
+            return Err(claymd::Error::Argument(format!("--tilts-deg {t}: each must be in [0, 60]")));
         }
     }
     std::fs::create_dir_all(&a.out).map_err(|e| claymd::Error::io(&a.out, e))?;

@@ -939,3 +939,20 @@ fn every_example_run_config_validates() {
     }
     assert!(checked >= 15, "only {checked} example run configs");
 }
+
+#[test]
+fn help_lists_the_exit_codes_and_dlvo_refuses_a_ph_outside_its_table() {
+    let o = claymd(&["--help"], &repo());
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    for code in ["Exit codes:", "  3 ", "  4 ", "  130 "] {
+        assert!(out.contains(code), "--help lacks `{code}`:\n{out}");
+    }
+    let dir = temp_dir("dlvo-ph");
+    let o = claymd(&["dlvo", "--ph", "12", "--out", dir.to_str().unwrap()], &dir);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--ph 12: the built-in kaolinite surface potentials cover pH 4–8"), "{}", stderr(&o));
+    // with every surface potential given, any pH in [0, 14] is accepted
+    let o = claymd(&["dlvo", "--ph", "12", "--psi-si-mV=-70", "--psi-af-mV=-40", "--psi-e-mV=-50", "--out", dir.to_str().unwrap()], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}

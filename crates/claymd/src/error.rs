@@ -68,6 +68,9 @@ pub enum Error {
     /// The model cannot handle the given input (e.g. a shape it does not implement).
     #[error("unsupported: {0}")]
     Unsupported(String),
+    /// A command-line argument the command cannot use (the message names the flag or file).
+    #[error("{0}")]
+    Argument(String),
     /// The dynamics became non-finite or exploded.
     #[error("run became unstable at step {step}: particle {particle} {what}")]
     Unstable {

@@ -230,12 +230,34 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
                 if n > 0 {
                     p.push(format!("{base}.kind"), "\"prepare\"", "only the first stage can prepare the sample");
                 }
+                if let Some(v) = st.p_kpa {
+                    p.push(format!("{base}.p_kpa"), v, "a prepare stage has no stress target (p_kpa belongs to an isotropic stage)");
+                }
+                if !(st.targets_kpa.is_empty() && st.log_steps.is_empty()) {
+                    p.push(
+                        format!("{base}.targets_kpa"),
+                        "(given)",
+                        "a prepare stage has no stress targets (they belong to an oedometer stage)",
+                    );
+                }
             }
-            StageKind::Isotropic => match st.p_kpa {
-                Some(v) if v.is_finite() && v > 0.0 => {}
-                v => p.push(format!("{base}.p_kpa"), format!("{v:?}"), "an isotropic stage needs p_kpa > 0"),
-            },
+            StageKind::Isotropic => {
+                match st.p_kpa {
+                    Some(v) if v.is_finite() && v > 0.0 => {}
+                    v => p.push(format!("{base}.p_kpa"), format!("{v:?}"), "an isotropic stage needs p_kpa > 0"),
+                }
+                if !(st.targets_kpa.is_empty() && st.log_steps.is_empty()) {
+                    p.push(
+                        format!("{base}.targets_kpa"),
+                        "(given)",
+                        "an isotropic stage has the one target p_kpa (targets_kpa and log_steps belong to an oedometer stage)",
+                    );
+                }
+            }
             StageKind::Oedometer => {
+                if let Some(v) = st.p_kpa {
+                    p.push(format!("{base}.p_kpa"), v, "an oedometer stage's targets are σ'v (targets_kpa or log_steps), not p_kpa");
+                }
                 if st.targets_kpa.is_empty() && st.log_steps.is_empty() {
                     p.push(format!("{base}.targets_kpa"), "[]", "an oedometer stage needs targets (targets_kpa or log_steps)");
                 }
