@@ -5,6 +5,7 @@ use claymd::config::LoadedConfig;
 use claymd::io::provenance::{utc_now, Provenance};
 use claymd::protocol::{Driver, StopReason};
 use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -161,6 +162,38 @@ fn progress_bar(quiet: bool, total: u64, start: u64) -> ProgressBar {
     pb
 }
 
+/// Progress as plain lines, for a stderr that is not a terminal: at most one line per
+/// interval, with the step, the upper bound of the run's steps and the rate.
+struct PlainProgress {
+    t0: std::time::Instant,
+    last: std::time::Instant,
+    every: std::time::Duration,
+    first_step: u64,
+}
+
+impl PlainProgress {
+    fn new(first_step: u64) -> Self {
+        let secs = std::env::var("CLAYMD_PROGRESS_EVERY_S").ok().and_then(|v| v.parse::<f64>().ok()).filter(|v| v.is_finite() && *v >= 0.0);
+        let now = std::time::Instant::now();
+        PlainProgress { t0: now, last: now, every: std::time::Duration::from_secs_f64(secs.unwrap_or(30.0)), first_step }
+    }
+
+    fn tick(&mut self, step: u64, total: u64) {
+        let now = std::time::Instant::now();
+        if now - self.last < self.every {
+            return;
+        }
+        self.last = now;
+        let el = (now - self.t0).as_secs_f64();
+        let rate = (step - self.first_step) as f64 / el.max(1e-9);
+        let (h, m, sec) = ((el / 3600.0) as u64, (el / 60.0) as u64 % 60, el as u64 % 60);
+        eprintln!(
+            "[{h:02}:{m:02}:{sec:02}] step {step} of at most {total} ({:.1} %), {rate:.0} steps/s",
+            100.0 * step as f64 / total.max(1) as f64
+        );
+    }
+}
+
 /// Set `flag` when this process's parent exits (it is re-parented), so that a run started by
 /// a sweep that was killed checkpoints and stops instead of racing a re-run of the sweep.
 fn watch_parent(flag: &Arc<AtomicBool>) {
@@ -187,7 +220,19 @@ fn drive(mut d: Driver, flag: Arc<AtomicBool>, dir: &Path, quiet: bool, watch: b
     // inline or on the pool's own workers, instead of being handed over from the main thread
     // and waited for (two context switches per loop, a dozen loops per step; at 288 platelets
     // that was most of the one-thread run's time)
-    let res = rayon::scope(|_| d.run(&flag, &mut |s, _| pb.set_position(s)));
+    // when stderr is not a terminal (Slurm, nohup, a log file) the bar is hidden: a plain
+    // line every `CLAYMD_PROGRESS_EVERY_S` seconds (default 30) says where the run is
+    let plain = (!quiet && !std::io::stderr().is_terminal()).then(|| PlainProgress::new(d.sim().system().step));
+    let mut plain = plain;
+    let res = rayon::scope(|_| {
+        d.run(&flag, &mut |s, total| {
+            pb.set_length(total);
+            pb.set_position(s);
+            if let Some(p) = &mut plain {
+                p.tick(s, total);
+            }
+        })
+    });
     pb.finish_and_clear();
     let summary = match res {
         Ok(s) => s,
@@ -306,12 +351,17 @@ pub(crate) fn start_run(lc: &LoadedConfig, dir: &Path, force: bool, quiet: bool,
     }
     if !quiet {
         eprintln!(
-            "claymd {}: {} particles, {} pairs in the list, {} steps of {} µs, {} thread(s) → {}",
+            "claymd {}: {} particles, {} pairs in the list, Δt = {} µs, {}, {} thread(s) → {}",
             env!("CARGO_PKG_VERSION"),
             d.sim().system().len(),
             d.sim().neighbor_list().pairs(),
-            d.total_steps(),
             d.sim().dt(),
+            // a staged run ends when its last target closes, usually long before its budgets
+            if c.stage.is_empty() {
+                format!("{} steps", d.total_steps())
+            } else {
+                format!("at most {} steps (the targets' budgets)", d.total_steps())
+            },
             rayon::current_num_threads(),
             dir.display()
         );

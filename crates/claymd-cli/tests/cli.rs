@@ -956,3 +956,23 @@ fn help_lists_the_exit_codes_and_dlvo_refuses_a_ph_outside_its_table() {
     assert!(o.status.success(), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_run_whose_stderr_is_a_file_prints_plain_progress_lines() {
+    // output() pipes stderr, so the bar is hidden and the plain lines stand in for it
+    let dir = temp_dir("plain-progress");
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_claymd"))
+        .args(["run", "examples/quickstart.toml", "-o", out.to_str().unwrap(), "--threads", "1", "--set", "run.steps=400"])
+        .env("CLAYMD_PROGRESS_EVERY_S", "0")
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains(", 400 steps, "), "the header gives the run's steps: {err}");
+    let lines: Vec<&str> = err.lines().filter(|l| l.contains(" of at most 400 (")).collect();
+    assert!(lines.len() >= 10, "a progress line per report: {err}");
+    assert!(lines.last().unwrap().contains("step 400 of at most 400 (100.0 %)"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
