@@ -263,8 +263,13 @@ fn a_held_target_is_reached_as_without_hold_then_held_and_resumes_bitwise() {
     let held: f64 = r.iter().map(|x| if x["converged"] == 1.0 { x["hold_steps"] } else { 0.0 }).sum();
     let steps: f64 = r.iter().map(|x| x["steps"]).sum();
     assert_eq!(a.sim().system().step as f64, steps + held, "steps {steps} + held {held}");
-    // interrupted inside the first hold and resumed, the run ends identically
+    // interrupted inside the first hold, or inside the last target's, and resumed, the run
+    // ends identically
     let at = r[0]["steps"] as u64 + 150;
+    assert_resumes_bitwise(&lc, &dir, &a, at, &["curves.csv", "thermo.csv", "dump.lammpstrj"]);
+    std::fs::remove_dir_all(dir.join("b")).unwrap();
+    assert_eq!(r[1]["converged"], 1.0, "the last target is held too");
+    let at = a.sim().system().step - 100;
     assert_resumes_bitwise(&lc, &dir, &a, at, &["curves.csv", "thermo.csv", "dump.lammpstrj"]);
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&dir0);

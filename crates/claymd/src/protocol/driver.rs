@@ -450,7 +450,8 @@ impl Driver {
         let out = self.plan.output.clone();
         let mut reason = StopReason::Completed;
         let mut message = None;
-        if self.schedule.as_ref().is_some_and(|s| s.state.target >= self.plan.targets.len()) {
+        // a finished schedule (not one whose last target is still held) takes no more steps
+        if self.schedule.as_ref().is_some_and(|s| s.state.target >= self.plan.targets.len() && s.state.held.is_none()) {
             self.total_steps = self.sim.system().step;
         }
         // a resumed target whose budget is still spent stops again before any step
