@@ -271,6 +271,18 @@ fn a_held_target_is_reached_as_without_hold_then_held_and_resumes_bitwise() {
     assert_eq!(r[1]["converged"], 1.0, "the last target is held too");
     let at = a.sim().system().step - 100;
     assert_resumes_bitwise(&lc, &dir, &a, at, &["curves.csv", "thermo.csv", "dump.lammpstrj"]);
+    assert!(claymd::config::run_complete(&dir.join("a")).unwrap(), "the finished run is complete");
+    // a run stopped inside its last target's hold is not complete (a sweep resumes it)
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let mut c = lc.start(&dir.join("c"), false, &prov).unwrap();
+    c.run(&stop, &mut |step, _| {
+        if step >= at {
+            stop.store(true, std::sync::atomic::Ordering::Relaxed)
+        }
+    })
+    .unwrap();
+    drop(c);
+    assert!(!claymd::config::run_complete(&dir.join("c")).unwrap(), "stopped inside the last hold");
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&dir0);
 }

@@ -189,7 +189,8 @@ fn finished(dir: &Path, saved: &RunState) -> Result<bool> {
     let path = dir.join(files::CHECKPOINT);
     let lc = LoadedConfig::from_str(&saved.config_toml, &path.display().to_string(), dir, "check", &[])?;
     Ok(match &saved.stage {
-        Some(st) if !lc.config.stage.is_empty() => st.target >= super::plan::target_count(&lc.config),
+        // a last target still held is not finished (its row comes when the hold ends)
+        Some(st) if !lc.config.stage.is_empty() => st.target >= super::plan::target_count(&lc.config) && st.held.is_none(),
         _ => saved.system.step >= lc.config.run.steps,
     })
 }
