@@ -170,7 +170,7 @@ pub fn measure(sys: &System, sums: &PairSums) -> Thermo {
         p_asym,
         volume: vol,
         len: sys.domain.len,
-        void_ratio: vol / sys.solids_volume() - 1.0,
+        void_ratio: sys.void_ratio(),
         fabric: fab,
         fabric_eig: eig,
         pairs: sums.interacting,

@@ -296,7 +296,8 @@ impl Driver {
             let hold = self.plan.targets[sch.state.target - 1].hold;
             // the row reports the held state itself, not the window it was reached with
             let means = Equilibrium { state: None, ..h.means };
-            return self.write_row(h.converged, means, h.steps, h.peak, Some((hold, h.e_reached)));
+            // only a converged target is held
+            return self.write_row(true, means, h.steps, h.peak, Some((hold, h.e_reached)));
         }
         let Some(tg) = self.plan.targets.get(sch.state.target) else { return Ok(StageEvent::Done) };
         let outcome = match fire {
@@ -310,7 +311,7 @@ impl Driver {
                     torque: sim.unbalanced_torque() / sim.mean_rim(),
                     force_sum: sim.last().force_sum,
                     kinetic: ke,
-                    void_ratio: sim.system().domain.volume() / sim.system().solids_volume() - 1.0,
+                    void_ratio: sim.system().void_ratio(),
                     pressure,
                     fabric: crate::analysis::fabric(sim.system()),
                     k0: if pressure.zz != 0.0 { 0.5 * (pressure.xx + pressure.yy) / pressure.zz } else { 0.0 },
@@ -328,9 +329,8 @@ impl Driver {
             Outcome::Closed { converged, means, steps, peak } => (converged, means, steps, peak),
         };
         if converged && tg.hold > 0 {
-            let sim = &self.sim;
-            let e_reached = sim.system().domain.volume() / sim.system().solids_volume() - 1.0;
-            sch.state.held = Some(Held { remaining: tg.hold, e_reached, converged, means, steps, peak });
+            let e_reached = self.sim.system().void_ratio();
+            sch.state.held = Some(Held { remaining: tg.hold, e_reached, means, steps, peak });
             return Ok(StageEvent::Running);
         }
         self.write_row(converged, means, steps, peak, None)

@@ -121,15 +121,13 @@ pub struct StageState {
     pub held: Option<Held>,
 }
 
-/// A reached target held under its servo before its row is written.
+/// A reached (converged) target held under its servo before its row is written.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Held {
     /// steps of the hold still to go
     pub remaining: u64,
     /// the void ratio when the target was reached
     pub e_reached: f64,
-    /// how the target closed: converged, its window means, steps and judged peak
-    pub converged: bool,
     /// the window means it was reached with
     pub means: Equilibrium,
     /// steps spent reaching it

@@ -56,6 +56,11 @@ impl System {
         self.particles.kind.iter().map(|&t| self.species[t as usize].volume()).sum()
     }
 
+    /// Void ratio e = V_box / Σ V_p − 1.
+    pub fn void_ratio(&self) -> f64 {
+        self.domain.volume() / self.solids_volume() - 1.0
+    }
+
     /// Unit minor axis (platelet normal) n = R(q) ê_minor of particle k.
     pub fn normal(&self, k: usize) -> DVec3 {
         let s = &self.species[self.particles.kind[k] as usize];
