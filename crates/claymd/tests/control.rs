@@ -126,7 +126,14 @@ every = 1000
 
 /// Start `lc` again in `dir/b`, interrupt it at step `at`, resume it from its checkpoint, and
 /// check that its end state and `files` equal those of the uninterrupted run `a` (in `dir/a`).
-fn assert_resumes_bitwise(lc: &claymd::config::LoadedConfig, dir: &std::path::Path, a: &claymd::protocol::Driver, at: u64, files: &[&str]) {
+/// Returns the state it was interrupted in.
+fn assert_resumes_bitwise(
+    lc: &claymd::config::LoadedConfig,
+    dir: &std::path::Path,
+    a: &claymd::protocol::Driver,
+    at: u64,
+    files: &[&str],
+) -> claymd::protocol::RunState {
     use claymd::protocol::StopReason;
     use std::sync::atomic::{AtomicBool, Ordering};
     let prov = claymd::io::provenance::Provenance::default();
@@ -141,12 +148,14 @@ fn assert_resumes_bitwise(lc: &claymd::config::LoadedConfig, dir: &std::path::Pa
         .unwrap();
     assert_eq!(s.reason, StopReason::Interrupted);
     drop(b);
+    let interrupted = claymd::protocol::RunState::read(&dir.join("b/checkpoint.bin")).unwrap();
     let mut b = claymd::config::resume(&dir.join("b"), None, &[]).unwrap();
     b.run(&AtomicBool::new(false), &mut |_, _| {}).unwrap();
     assert!(a.sim().system() == b.sim().system(), "state differs after resume");
     for f in files {
         assert!(std::fs::read(dir.join("a").join(f)).unwrap() == std::fs::read(dir.join("b").join(f)).unwrap(), "{f} differs after resume");
     }
+    interrupted
 }
 
 #[test]
@@ -550,4 +559,60 @@ fn an_each_axis_isotropic_target_ends_with_every_normal_stress_at_the_target() {
     let (p, converged, _) = run("fire-box", "mean");
     assert_eq!(converged, 1.0, "converged on the mean");
     assert!(off(p) > 0.02, "mean: σ_aa = {p:?} should be anisotropic");
+}
+
+/// The steps of thermo.csv and their void ratios.
+fn thermo_e(path: &std::path::Path) -> Vec<(u64, f64)> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (s, e) = (header.iter().position(|&h| h == "step").unwrap(), header.iter().position(|&h| h == "void_ratio").unwrap());
+    lines
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            (v[s].parse().unwrap(), v[e].parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn an_increment_that_overshoots_is_undone_and_halved_and_resumes_bitwise() {
+    use claymd::protocol::StopReason;
+    use std::sync::atomic::AtomicBool;
+    // the stacked columns loaded along z from 0.14 to 0.3 kPa by increments of up to 10 %:
+    // the secant's step from the first target jumps far past the second
+    // (measured without the retry: judged at 0.47 kPa on the way to 0.3 kPa)
+    let o = fire_overrides("fire", 200_000, &["stage[2].strain_increment=0.1", "stage[2].overshoot=1.1"]);
+    let o: Vec<&str> = o.iter().map(String::as_str).collect();
+    let (dir, lc) = staged_columns(24, &o);
+    let prov = claymd::io::provenance::Provenance::default();
+    let mut a = lc.start(&dir.join("a"), false, &prov).unwrap();
+    let s = a.run(&AtomicBool::new(false), &mut |_, _| {}).unwrap();
+    assert_eq!(s.reason, StopReason::Completed, "{:?}", s.message);
+    let on = curve_rows(&dir.join("a/curves.csv"));
+    let r = &on[2];
+    eprintln!(
+        "0.3 kPa: judged max {} kPa, e {}, {} iterations, {} retries",
+        r["judged_max_kpa"], r["e"], r["steps"], r["overshoot_retries"]
+    );
+    assert!(on.iter().all(|r| r["converged"] == 1.0));
+    // with the retry, never judged above 1.1 × the target; the undone increments are counted
+    assert!(on[2]["judged_max_kpa"] <= 1.1 * 0.3, "judged at {} kPa", on[2]["judged_max_kpa"]);
+    assert!(on[2]["overshoot_retries"] >= 1.0);
+    assert!((on[2]["sigma_v_kpa"] - 0.3).abs() <= 0.01 * 0.3, "the target is met: {}", on[2]["sigma_v_kpa"]);
+    // an undone increment puts the box back: e rises during loading. Interrupted between
+    // the increment that overshoots and its undoing, the resumed run undoes it from the
+    // checkpoint's snapshot and ends bit for bit the same
+    let e = thermo_e(&dir.join("a/thermo.csv"));
+    let loading_from = on[1]["step"] as u64;
+    let k = (1..e.len()).find(|&k| e[k - 1].0 >= loading_from && e[k].1 > e[k - 1].1).expect("the box went back");
+    let st = assert_resumes_bitwise(&lc, &dir, &a, e[k - 1].0, &["curves.csv", "thermo.csv"]).stage.unwrap();
+    assert_eq!(st.target, 2, "interrupted on the 0.3 kPa target");
+    assert!(st.quasi_static.undo.is_some(), "with an increment to undo");
+    assert!(
+        f64::from(st.quasi_static.retries) < on[2]["overshoot_retries"],
+        "an undo was left to do after the resume: {}",
+        st.quasi_static.retries
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -81,6 +81,12 @@ pub struct StageConfig {
     /// with compressive increments
     #[serde(default)]
     pub on_tension: OnTension,
+    /// `fire` only: a relaxed state that lies across the target from the state before its
+    /// increment by more than this factor (above `overshoot`·target coming from below, below
+    /// target/`overshoot` coming from above) is undone, and the increment taken again at half
+    /// its length, up to ten times; the rest of the target steps no further (0: off)
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub overshoot: f64,
     /// `fire` and `fire-box` only: FIRE's masses during this stage (replaces
     /// `[fire] preconditioner`)
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -107,6 +113,10 @@ pub struct StageConfig {
 
 fn is_zero(x: &u64) -> bool {
     *x == 0
+}
+
+fn is_zero_f64(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// What an isotropic stage servoes the box on (docs/config.md#stage).

@@ -236,6 +236,7 @@ mod tests {
             strain_increment: 0.01,
             relax_iterations: 1,
             on_tension: OnTension::FireBox,
+            overshoot: 0.0,
             inertial_number: None,
             preconditioner: None,
             from: None,

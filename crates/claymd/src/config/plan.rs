@@ -386,6 +386,7 @@ pub(super) fn targets(c: &Config, system: &System) -> Vec<Target> {
                 strain_increment: st.strain_increment,
                 relax_iterations: st.relax_iterations,
                 on_tension: st.on_tension,
+                overshoot: st.overshoot,
                 hold: st.hold,
             });
         }

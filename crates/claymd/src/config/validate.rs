@@ -302,6 +302,14 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
         if !(st.strain_increment.is_finite() && st.strain_increment > 0.0 && st.strain_increment <= 0.1) {
             p.push(format!("{base}.strain_increment"), st.strain_increment, "must be in (0, 0.1]");
         }
+        if st.overshoot != 0.0 {
+            if !(st.overshoot.is_finite() && st.overshoot > 1.0 + st.tolerance && st.overshoot <= 10.0) {
+                p.push(format!("{base}.overshoot"), st.overshoot, "must be 0 (off) or in (1 + tolerance, 10]");
+            }
+            if st.relax != RelaxMethod::Fire {
+                p.push(format!("{base}.overshoot"), st.overshoot, "only a relax = \"fire\" stage takes strain increments");
+            }
+        }
         if st.relax_iterations == 0 {
             p.push(format!("{base}.relax_iterations"), st.relax_iterations, "must be ≥ 1");
         }

@@ -34,6 +34,8 @@ pub struct CurvePoint {
     pub k0_std: f64,
     /// the largest controlled stress of the states judged on the target (kPa)
     pub peak: f64,
+    /// strain increments undone on the target because they overshot
+    pub retries: u32,
     /// steps the reached target was held under its servo before this row (0: no hold)
     pub hold_steps: u64,
     /// the void ratio when the target was reached, if it was held
@@ -146,6 +148,7 @@ pub const COLUMNS: &[Column<CurvePoint>] = &[
     f!("judged_max_kpa", "kPa", |p| p.peak),
     u!("hold_steps", |p| p.hold_steps),
     f!("hold_creep", "", |p| p.e_reached.map_or(0.0, |e| p.thermo.void_ratio - e)),
+    u!("overshoot_retries", |p| u64::from(p.retries)),
 ];
 
 /// Appending writer of `curves.csv`: `CurvesWriter::open(path, COLUMNS)`.
@@ -231,6 +234,7 @@ mod tests {
             creep: 0.0,
             k0_std: 0.0,
             peak: 100.2,
+            retries: 0,
             hold_steps: 0,
             e_reached: None,
         };

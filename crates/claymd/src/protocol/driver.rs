@@ -10,7 +10,7 @@
 use super::plan::Plan;
 use super::plan::{OnTension, RelaxMethod, Target};
 use super::simulation::{BoxDof, FireIteration, Restored, Simulation};
-use super::stage::{Equilibrium, Held, Outcome, StageState, WindowSample};
+use super::stage::{Equilibrium, Held, Outcome, StageState, Undo, WindowSample};
 use super::state::{OutputLengths, RunState};
 use crate::analysis::Thermo;
 use crate::control::ControlMode;
@@ -297,7 +297,7 @@ impl Driver {
             // the row reports the held state itself, not the window it was reached with
             let means = Equilibrium { state: None, ..h.means };
             // only a converged target is held
-            return self.write_row(true, means, h.steps, h.peak, Some((hold, h.e_reached)));
+            return self.write_row(true, means, h.steps, (h.peak, h.retries), Some((hold, h.e_reached)));
         }
         let Some(tg) = self.plan.targets.get(sch.state.target) else { return Ok(StageEvent::Done) };
         let outcome = match fire {
@@ -323,17 +323,17 @@ impl Driver {
             }
             Some(it) => fire_judge(&mut self.sim, &mut sch.state, tg, it)?,
         };
-        let (converged, means, steps, peak) = match outcome {
+        let (converged, means, steps, peak, retries) = match outcome {
             Outcome::Running => return Ok(StageEvent::Running),
             Outcome::BudgetSpent { means } => return Ok(StageEvent::BudgetSpent(self.budget_message(means))),
-            Outcome::Closed { converged, means, steps, peak } => (converged, means, steps, peak),
+            Outcome::Closed { converged, means, steps, peak, retries } => (converged, means, steps, peak, retries),
         };
         if converged && tg.hold > 0 {
             let e_reached = self.sim.system().void_ratio();
-            sch.state.held = Some(Held { remaining: tg.hold, e_reached, means, steps, peak });
+            sch.state.held = Some(Held { remaining: tg.hold, e_reached, means, steps, peak, retries });
             return Ok(StageEvent::Running);
         }
-        self.write_row(converged, means, steps, peak, None)
+        self.write_row(converged, means, steps, (peak, retries), None)
     }
 
     /// The message of a target that spent its budget: which target, its criteria, how to go on.
@@ -358,7 +358,16 @@ impl Driver {
 
     /// A target closed: its row of curves.csv, then the next target (or the end). `hold` is
     /// the hold it was held for and the void ratio when it was reached, if it was held.
-    fn write_row(&mut self, converged: bool, means: Equilibrium, steps: u64, peak: f64, hold: Option<(u64, f64)>) -> Result<StageEvent> {
+    /// `judged`: the largest controlled stress judged on the target and the increments undone
+    /// on it.
+    fn write_row(
+        &mut self,
+        converged: bool,
+        means: Equilibrium,
+        steps: u64,
+        judged: (f64, u32),
+        hold: Option<(u64, f64)>,
+    ) -> Result<StageEvent> {
         let Some(sch) = &mut self.schedule else { return Ok(StageEvent::Done) };
         // the state has moved on: the closed target is the one before
         let tg = &self.plan.targets[sch.state.target - 1];
@@ -385,7 +394,8 @@ impl Driver {
             ke_ratio: means.ke_ratio,
             creep: means.creep,
             k0_std: means.state.map_or(0.0, |w| w.k0_std),
-            peak,
+            peak: judged.0,
+            retries: judged.1,
             hold_steps: hold.map_or(0, |h| h.0),
             e_reached: hold.map(|h| h.1),
         })?;
@@ -604,21 +614,34 @@ fn fire_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: FireIt
     if !(relaxed || it.stuck || cut_short) {
         return Ok(match st.budget(tg, means) {
             // a target closed unconverged (`on_budget = "continue"`) is reported at rest
-            Outcome::Closed { converged, steps, peak, .. } => {
+            Outcome::Closed { converged, steps, peak, retries, .. } => {
                 sim.come_to_rest();
                 means.stress = measured(sim);
-                Outcome::Closed { converged, means, steps, peak: peak.max(means.stress) }
+                Outcome::Closed { converged, means, steps, peak: peak.max(means.stress), retries }
             }
             o => o,
         });
     }
     sim.come_to_rest();
     means.stress = measured(sim);
-    st.judged(means.stress);
     if relaxed && tg.met(&means, means.stress) {
+        st.judged(means.stress);
         return Ok(st.close(true, means));
     }
     st.quasi_static.fire = None;
+    let qs = &mut st.quasi_static;
+    if let Some(u) = qs.undo.as_mut().filter(|u| u.overshot(means.stress, tg.target, tg.overshoot)) {
+        // the increment jumped across the target: back to the state before it, and the
+        // increment again at half its length (this state is not judged: it is undone)
+        sim.return_to(&u.before)?;
+        u.eps *= 0.5;
+        u.halvings += 1;
+        qs.retries += 1;
+        qs.limit = Some(u.eps.abs().max_element());
+        sim.strain_box(u.eps)?;
+        return Ok(st.budget(tg, means));
+    }
+    st.judged(means.stress);
     if tg.on_tension == OnTension::FireBox && means.stress < -tg.tolerance * tg.target {
         // a cohesive network under tension at this box: compressive increments cannot find
         // the target (the secant needs σ > 0), the box follows the network instead
@@ -643,6 +666,12 @@ fn fire_judge(sim: &mut Simulation, st: &mut StageState, tg: &Target, it: FireIt
             }
             _ => DVec3::Z * st.quasi_static.next_increment(l.z.ln(), means.stress, tg.target, tg.strain_increment, bracket),
         };
+        let eps = match st.quasi_static.limit {
+            Some(h) => eps.clamp(DVec3::splat(-h), DVec3::splat(h)),
+            None => eps,
+        };
+        st.quasi_static.undo =
+            (tg.overshoot > 0.0).then(|| Box::new(Undo { before: sim.snapshot(), sigma: means.stress, eps, halvings: 0 }));
         sim.strain_box(eps)?;
     }
     Ok(st.budget(tg, means))

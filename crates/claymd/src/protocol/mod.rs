@@ -10,6 +10,6 @@ pub mod state;
 
 pub use driver::{files, Driver, RunSummary, StopReason};
 pub use plan::{Motion, OutputPlan, Plan, Target, TracePlan};
-pub use simulation::{Ledger, RelaxOutcome, RelaxTolerance, Simulation, StepProfile};
-pub use stage::{Equilibrium, StageState, WindowSample};
+pub use simulation::{Ledger, RelaxOutcome, RelaxTolerance, Simulation, Snapshot, StepProfile};
+pub use stage::{Equilibrium, StageState, Undo, WindowSample, MAX_HALVINGS};
 pub use state::RunState;

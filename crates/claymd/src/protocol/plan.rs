@@ -98,6 +98,10 @@ pub struct Target {
     pub relax_iterations: u64,
     /// `fire`: what a judged state under tension does
     pub on_tension: OnTension,
+    /// `fire`: the factor by which a relaxed state may lie across the target from the state
+    /// before its increment; beyond it the increment is undone and taken at half its length
+    /// (0: off)
+    pub overshoot: f64,
     /// `dynamics`: steps the reached target is held under its servo before its row is written
     pub hold: u64,
 }

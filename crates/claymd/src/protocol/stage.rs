@@ -4,8 +4,9 @@
 //! [model: quasi-static loading](../../../docs/model.md#quasi-static-loading)).
 
 use super::plan::{OnBudget, Target};
+use super::simulation::Snapshot;
 use crate::integrate::fire::FireState;
-use crate::math::Sym3;
+use crate::math::{DVec3, Sym3};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
@@ -134,6 +135,8 @@ pub struct Held {
     pub steps: u64,
     /// the largest controlled stress judged on it (kPa)
     pub peak: f64,
+    /// strain increments undone on it because they overshot
+    pub retries: u32,
 }
 
 /// Window means of the equilibrium criteria.
@@ -202,6 +205,8 @@ pub enum Outcome {
         steps: u64,
         /// the largest controlled stress judged on it (kPa; [`StageState::peak`])
         peak: f64,
+        /// strain increments undone because they overshot (`overshoot`)
+        retries: u32,
     },
     /// the budget is spent and `on_budget = "stop"`: the target stays open (a resumed run
     /// with a larger budget continues it)
@@ -277,7 +282,7 @@ impl StageState {
 
     /// Close the current target and move on; the stiffness estimate carries over.
     pub fn close(&mut self, converged: bool, means: Equilibrium) -> Outcome {
-        let (steps, peak) = (self.steps, self.peak);
+        let (steps, peak, retries) = (self.steps, self.peak, self.quasi_static.retries);
         let stiffness = self.quasi_static.stiffness;
         *self = StageState {
             target: self.target + 1,
@@ -287,7 +292,7 @@ impl StageState {
             peak: 0.0,
             held: None,
         };
-        Outcome::Closed { converged, means, steps, peak }
+        Outcome::Closed { converged, means, steps, peak, retries }
     }
 }
 
@@ -307,6 +312,47 @@ pub struct QuasiStatic {
     /// a judged state was under tension (`on_tension = "fire-box"`): the rest of the target
     /// is one `fire-box` relaxation
     pub boxed: bool,
+    /// with `overshoot` on, the last increment and the state before it, to undo it
+    pub undo: Option<Box<Undo>>,
+    /// increments undone on this target because they overshot
+    pub retries: u32,
+    /// the longest increment (per axis) after an overshoot: the rest of the target steps at
+    /// most this far
+    pub limit: Option<f64>,
+}
+
+/// Halvings of one strain increment that overshoots before its state is kept as it is (an
+/// increment of 2⁻¹⁰ of the first that still jumps across the target has met a jump in the
+/// stress itself).
+pub const MAX_HALVINGS: u32 = 10;
+
+/// The last strain increment of a quasi-static target and the relaxed state it started from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Undo {
+    /// the state at rest before the increment
+    pub before: Snapshot,
+    /// the controlled stress of that state (kPa)
+    pub sigma: f64,
+    /// the increment (per axis)
+    pub eps: DVec3,
+    /// times this increment has been halved
+    pub halvings: u32,
+}
+
+impl Undo {
+    /// Whether the state `sigma` that the increment led to overshoots the target: it lies
+    /// across the target from the state before, by more than the factor `overshoot` (above
+    /// `overshoot`·σ_t coming from below, below σ_t/`overshoot` coming from above). 0: never.
+    /// Never once the increment has been halved [`MAX_HALVINGS`] times.
+    pub fn overshot(&self, sigma: f64, target: f64, overshoot: f64) -> bool {
+        self.halvings < MAX_HALVINGS && jumped_across(self.sigma, sigma, target, overshoot)
+    }
+}
+
+/// Whether a step from the stress `before` to `after` jumped across `target` by more than the
+/// factor `overshoot` (0: never).
+pub fn jumped_across(before: f64, after: f64, target: f64, overshoot: f64) -> bool {
+    overshoot > 0.0 && ((before < target && after > overshoot * target) || (before > target && after < target / overshoot))
 }
 
 impl QuasiStatic {
@@ -377,6 +423,20 @@ mod tests {
     use crate::control::ControlMode;
 
     #[test]
+    fn an_overshoot_is_a_jump_across_the_target_by_more_than_the_factor() {
+        // from below: above 1.1 σ_t overshoots, up to it does not
+        assert!(jumped_across(0.05, 0.111, 0.1, 1.1));
+        assert!(!jumped_across(0.05, 0.109, 0.1, 1.1));
+        // from above (unloading): below σ_t / 1.1, and tension too
+        assert!(jumped_across(0.2, 0.09, 0.1, 1.1) && jumped_across(0.2, -0.01, 0.1, 1.1));
+        assert!(!jumped_across(0.2, 0.095, 0.1, 1.1));
+        // a state on the same side as the one before is no overshoot, however far
+        assert!(!jumped_across(0.5, 0.4, 0.1, 1.1) && !jumped_across(0.0, 0.05, 0.1, 1.1));
+        // off
+        assert!(!jumped_across(0.05, 10.0, 0.1, 0.0));
+    }
+
+    #[test]
     fn each_axis_increments_let_out_the_hardest_axis_and_close_in_the_softest() {
         let mut q = QuasiStatic::default();
         // no stiffness yet: the deviatoric part is max·(σ_aa − σ̄)/σ_t
@@ -412,6 +472,7 @@ mod tests {
             strain_increment: 0.01,
             relax_iterations: 100,
             on_tension: crate::config::OnTension::FireBox,
+            overshoot: 0.0,
             hold: 0,
         }
     }

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Format version of [`RunState`]; bumped whenever it changes.
-pub const VERSION: u32 = 15;
+pub const VERSION: u32 = 16;
 
 /// Byte lengths of the appended outputs at the checkpoint's step; a resumed run cuts them back
 /// to these so that no row appears twice.

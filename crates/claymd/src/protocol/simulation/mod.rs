@@ -49,6 +49,21 @@ pub struct Restored {
     pub neighbor_sorted_at: u64,
 }
 
+/// A state at rest to come back to: the particles and box with the forces of their last
+/// evaluation, the friction springs and the energy ledger. A quasi-static target takes one
+/// before each strain increment and returns to it when the increment overshoots
+/// ([model: quasi-static loading](../../../docs/model.md#quasi-static-loading)).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    system: System,
+    contacts: Vec<ContactRecord>,
+    last: PairSums,
+    ledger: Ledger,
+    unbalanced: f64,
+    unbalanced_torque: f64,
+    trace: Option<usize>,
+}
+
 /// A system with its interaction, neighbour list, contact history and integrator settings.
 pub struct Simulation {
     system: System,
@@ -485,6 +500,43 @@ impl Simulation {
     /// Index of the traced particle.
     pub fn trace_index(&self) -> Option<usize> {
         self.trace.as_ref().map(|(k, _)| *k)
+    }
+
+    /// The state now, to come back to with [`return_to`](Self::return_to).
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            system: self.system.clone(),
+            contacts: self.contact_records(),
+            last: self.last,
+            ledger: self.ledger,
+            unbalanced: self.unbalanced,
+            unbalanced_torque: self.unbalanced_torque,
+            trace: self.trace_index(),
+        }
+    }
+
+    /// Return to a snapshot: its particles, box, forces, springs and ledger come back, and the
+    /// list is built anew for them (the particles may have been reordered since). The clock
+    /// (step and time) goes on: the iterations spent since were spent.
+    pub fn return_to(&mut self, s: &Snapshot) -> Result<()> {
+        let (step, time) = (self.system.step, self.system.time);
+        self.system.clone_from(&s.system);
+        self.system.step = step;
+        self.system.time = time;
+        self.nl.check_box(&self.system.domain)?;
+        self.nl.build(&mut self.system)?;
+        if self.friction.is_some() {
+            self.contacts.restore(&s.contacts, &self.nl.start, &self.nl.partner);
+        }
+        self.last = s.last;
+        self.ledger = s.ledger;
+        self.unbalanced = s.unbalanced;
+        self.unbalanced_torque = s.unbalanced_torque;
+        if let (Some((k, _)), Some(t)) = (&mut self.trace, s.trace) {
+            *k = t;
+        }
+        self.strain_rate = DVec3::ZERO;
+        Ok(())
     }
 
     /// Rebuild the neighbour list now (whatever the skin says), carrying the contact history over.
