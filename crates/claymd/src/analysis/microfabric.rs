@@ -110,6 +110,9 @@ pub struct Microfabric {
     pub overlap_p99: f64,
     /// largest overlap depth (µm; 0 when none overlaps)
     pub overlap_max: f64,
+    /// per particle, in particle order: its associated pairs (exact gap ≤ h_assoc)
+    #[serde(skip)]
+    pub coordination: Vec<u32>,
 }
 
 impl Default for Microfabric {
@@ -128,6 +131,7 @@ impl Default for Microfabric {
             overlap_p50: 0.0,
             overlap_p99: 0.0,
             overlap_max: 0.0,
+            coordination: Vec::new(),
         }
     }
 }
@@ -281,6 +285,7 @@ pub fn measure(sys: &System, nl: &NeighborList, h_assoc: f64, clay: Option<&Clay
     let mut ff_pairs = Vec::new();
     let mut overlaps = Vec::new();
     let mut ff_nearest = vec![f64::INFINITY; n];
+    out.coordination = vec![0; n];
     for (i, row) in rows.iter().enumerate() {
         for &(j, g, cos, m) in row {
             let c = g.class as usize;
@@ -305,6 +310,8 @@ pub fn measure(sys: &System, nl: &NeighborList, h_assoc: f64, clay: Option<&Clay
                 out.gaps[bin][c] += 1;
             }
             if g.d <= h_assoc {
+                out.coordination[i] += 1;
+                out.coordination[j as usize] += 1;
                 out.cp[c] += 1;
                 p2_sum += 0.5 * (3.0 * cos * cos - 1.0);
                 assoc += 1;

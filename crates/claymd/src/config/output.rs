@@ -19,6 +19,18 @@ pub struct OutputConfig {
     /// per-step trace of one particle's frictional contact (e.g. `slide.csv`)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trace: Option<TraceConfig>,
+    /// VTK XML frames for ParaView (`vtu/frame_<step>.vtu` and `trajectory.pvd`)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vtu: Option<VtuConfig>,
+}
+
+/// `[output.vtu]`: one `.vtu` file per frame and the `trajectory.pvd` collection
+/// (docs/outputs.md#vtu).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VtuConfig {
+    /// steps between frames; step 0 and the end of each stage are always written
+    pub every: u64,
 }
 
 /// `[output.trace]`: the frictional contact of one particle, one row per `every` steps, columns
@@ -51,6 +63,7 @@ impl Default for OutputConfig {
             checkpoint_every: default_checkpoint_every(),
             dump: DumpConfig::default(),
             trace: None,
+            vtu: None,
         }
     }
 }

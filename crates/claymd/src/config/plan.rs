@@ -79,6 +79,7 @@ impl LoadedConfig {
                 dump_every: c.output.dump.every,
                 dump_columns,
                 trace,
+                vtu_every: c.output.vtu.as_ref().map(|v| v.every),
             },
             resolved_toml: self.resolved_toml(),
         })

@@ -10,6 +10,7 @@ pub mod lammps_data;
 pub mod provenance;
 pub mod thermo;
 pub mod trace;
+pub mod vtu;
 
 use crate::error::{Error, Result};
 use std::io::Write;

@@ -22,6 +22,7 @@ use crate::io::gaps::{GapRow, GapsWriter};
 use crate::io::provenance::Provenance;
 use crate::io::thermo::ThermoWriter;
 use crate::io::trace::{TracePoint, TraceWriter};
+use crate::io::vtu::VtuWriter;
 use crate::io::write_atomic;
 use crate::math::DVec3;
 use crate::system::System;
@@ -44,6 +45,8 @@ pub mod files {
     pub const CURVES: &str = "curves.csv";
     /// gap histogram per stage target
     pub const GAPS: &str = "gaps.csv";
+    /// the VTK collection of `[output.vtu]` (its frames are in [`crate::io::vtu::FRAMES_DIR`])
+    pub const VTU: &str = crate::io::vtu::COLLECTION;
 }
 
 /// Why a run stopped.
@@ -109,6 +112,7 @@ pub struct Driver {
     out_dir: PathBuf,
     thermo: ThermoWriter,
     dump: DumpWriter,
+    vtu: Option<VtuWriter>,
     trace: Option<Trace>,
     schedule: Option<Schedule>,
     total_steps: u64,
@@ -118,7 +122,7 @@ pub struct Driver {
 
 fn prepare_out_dir(dir: &Path, force: bool) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let ours = [files::RUN_TOML, files::THERMO, files::DUMP, files::CHECKPOINT, files::PROVENANCE, files::CURVES, files::GAPS];
+    let ours = [files::RUN_TOML, files::THERMO, files::DUMP, files::CHECKPOINT, files::PROVENANCE, files::CURVES, files::GAPS, files::VTU];
     for f in ours {
         let p = dir.join(f);
         if p.exists() {
@@ -127,6 +131,13 @@ fn prepare_out_dir(dir: &Path, force: bool) -> Result<()> {
             }
             std::fs::remove_file(&p).map_err(|e| Error::io(&p, e))?;
         }
+    }
+    let frames = dir.join(crate::io::vtu::FRAMES_DIR);
+    if frames.is_dir() {
+        if !force {
+            return Err(Error::OutputExists { path: dir.to_path_buf(), found: format!("{}/", crate::io::vtu::FRAMES_DIR) });
+        }
+        std::fs::remove_dir_all(&frames).map_err(|e| Error::io(&frames, e))?;
     }
     Ok(())
 }
@@ -142,9 +153,9 @@ impl Driver {
         write_atomic(&out_dir.join(files::PROVENANCE), prov.as_bytes())?;
         let x0 = plan.output.trace.as_ref().map_or(DVec3::ZERO, |t| sim.system().unwrapped(t.particle));
         let steps = plan.steps;
-        let mut d = Driver::assemble(plan, sim, out_dir, StageState::default(), x0, steps)?;
+        let mut d = Driver::assemble(plan, sim, out_dir, StageState::default(), x0, steps, None)?;
         d.thermo.write(&d.sim.thermo_with_microfabric())?;
-        d.dump.write_frame(d.sim.system())?;
+        d.write_frames(true, true)?;
         d.write_trace()?;
         d.apply_target()?;
         d.checkpoint()?;
@@ -178,15 +189,25 @@ impl Driver {
         };
         let sim = Simulation::restore(&plan, restored)?;
         let steps = steps.unwrap_or(plan.steps);
-        let mut d = Driver::assemble(plan, sim, out_dir, saved.stage.unwrap_or_default(), saved.trace_x0, steps)?;
+        let at = Some(sim.system().step);
+        let mut d = Driver::assemble(plan, sim, out_dir, saved.stage.unwrap_or_default(), saved.trace_x0, steps, at)?;
         // the stage decides which friction model is on; then its springs come back
         d.apply_target()?;
         d.sim.restore_contacts(&saved.contacts);
         Ok(d)
     }
 
-    /// The one constructor: open the appended outputs of `out_dir` for the plan.
-    fn assemble(plan: Plan, sim: Simulation, out_dir: &Path, stage: StageState, x0: DVec3, total_steps: u64) -> Result<Driver> {
+    /// The one constructor: open the appended outputs of `out_dir` for the plan (`resumed_at`:
+    /// the checkpoint's step, when the run is resumed).
+    fn assemble(
+        plan: Plan,
+        sim: Simulation,
+        out_dir: &Path,
+        stage: StageState,
+        x0: DVec3,
+        total_steps: u64,
+        resumed_at: Option<u64>,
+    ) -> Result<Driver> {
         let trace = match &plan.output.trace {
             Some(t) => Some(Trace { writer: TraceWriter::open(&out_dir.join(&t.file), crate::io::trace::COLUMNS)?, every: t.every, x0 }),
             None => None,
@@ -203,6 +224,10 @@ impl Driver {
         Ok(Driver {
             thermo: ThermoWriter::open(&out_dir.join(files::THERMO), crate::io::thermo::COLUMNS)?,
             dump: DumpWriter::open(&out_dir.join(files::DUMP), &plan.output.dump_columns)?,
+            vtu: match plan.output.vtu_every {
+                Some(_) => Some(VtuWriter::open(out_dir, resumed_at)?),
+                None => None,
+            },
             trace,
             schedule,
             stage_ended: false,
@@ -408,6 +433,17 @@ impl Driver {
         Ok(StageEvent::Running)
     }
 
+    /// A frame of the LAMMPS dump and of the VTK output (where on), as asked.
+    fn write_frames(&mut self, dump: bool, vtu: bool) -> Result<()> {
+        if dump {
+            self.dump.write_frame(self.sim.system())?;
+        }
+        if let Some(w) = self.vtu.as_mut().filter(|_| vtu) {
+            w.write_frame(self.sim.system(), &self.sim.coordination())?;
+        }
+        Ok(())
+    }
+
     fn write_trace(&mut self) -> Result<()> {
         let sim = &self.sim;
         // the simulation keeps the traced particle's index through spatial reorderings
@@ -515,9 +551,10 @@ impl Driver {
                 self.thermo.write(&self.sim.thermo_with_microfabric())?;
             }
             // a frame at the end of each stage (for its picture) and every `dump_every` steps
-            if out.dump_every > 0 && (s % out.dump_every == 0 || std::mem::take(&mut self.stage_ended)) {
-                self.dump.write_frame(self.sim.system())?;
-            }
+            let stage_end = std::mem::take(&mut self.stage_ended);
+            let dump = out.dump_every > 0 && (s % out.dump_every == 0 || stage_end);
+            let vtu = out.vtu_every.is_some_and(|every| s % every == 0 || stage_end);
+            self.write_frames(dump, vtu)?;
             if self.trace.as_ref().is_some_and(|t| s % t.every == 0) {
                 self.write_trace()?;
             }

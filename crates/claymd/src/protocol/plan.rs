@@ -156,6 +156,8 @@ pub struct OutputPlan {
     pub dump_columns: Vec<DumpColumn>,
     /// per-step contact trace of one particle
     pub trace: Option<TracePlan>,
+    /// steps between VTK frames (None: no VTK output)
+    pub vtu_every: Option<u64>,
 }
 
 /// `[output.trace]`, resolved.

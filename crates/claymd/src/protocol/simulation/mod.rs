@@ -651,11 +651,22 @@ impl Simulation {
         t
     }
 
-    /// [`Simulation::thermo`] with the [microfabric](analysis::microfabric) measures, which
-    /// take a pass over the pairs with the exact gap (what the written rows carry).
+    /// The [microfabric](analysis::microfabric) of the current step: a pass over the pairs
+    /// with the exact gap.
+    pub fn microfabric(&self) -> analysis::microfabric::Microfabric {
+        analysis::microfabric::measure(&self.system, &self.nl, self.model.h_assoc(), self.model.clay_potential())
+    }
+
+    /// Each particle's associated pairs (exact gap ≤ h_assoc), in particle order.
+    pub fn coordination(&self) -> Vec<u32> {
+        self.microfabric().coordination
+    }
+
+    /// [`Simulation::thermo`] with the [microfabric](Self::microfabric) measures (what the
+    /// written rows carry).
     pub fn thermo_with_microfabric(&self) -> Thermo {
         let mut t = self.thermo();
-        t.micro = analysis::microfabric::measure(&self.system, &self.nl, self.model.h_assoc(), self.model.clay_potential());
+        t.micro = self.microfabric();
         t
     }
 
