@@ -151,3 +151,28 @@ def test_the_vtk_frames_open_in_a_vtk_reader(tmp_path):
         first = first or m
     assert np.all(r.point_data["coordination"] >= 0)
     assert r.field_data["STEP"][0][0] > first.field_data["STEP"][0][0]
+
+
+def test_the_gsd_trajectory_opens_in_the_gsd_package(tmp_path):
+    hoomd = pytest.importorskip("gsd.hoomd")
+    cfg = claymd.Config.default()
+    for k, v in SHORT.items():
+        cfg.set(k, v)
+    cfg.set("output.gsd.every", 100)
+    claymd.run(cfg, tmp_path / "g", threads=1)
+    dump = list(claymd.open_run(tmp_path / "g").frames())
+    with hoomd.open(str(tmp_path / "g" / "trajectory.gsd"), "r") as t:
+        assert len(t) >= 3
+        f0 = t[0]
+        assert f0.particles.N == 288 and f0.particles.types == ["1"]
+        assert f0.particles.type_shapes == [{"type": "Ellipsoid", "a": 1.0, "b": 1.0, "c": 0.1}]
+        # the first frame is the dump's first, about the box centre, in id order
+        d = dump[0]
+        order = np.argsort(d["id"])
+        centre = d["box"].mean(axis=1)
+        assert np.allclose(f0.particles.position, d["position"][order] - centre, atol=1e-5)
+        assert np.allclose(f0.configuration.box[:3], d["box"][:, 1] - d["box"][:, 0])
+        last = t[-1]
+        assert last.configuration.step > f0.configuration.step
+        assert last.log["claymd/stage"][0] == 3 and last.log["claymd/target_kpa"][0] == 1000.0
+        assert np.allclose(np.linalg.norm(last.particles.orientation, axis=1), 1.0, atol=1e-6)

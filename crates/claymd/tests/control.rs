@@ -161,7 +161,7 @@ fn assert_resumes_bitwise(
 #[test]
 fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
     use std::sync::atomic::AtomicBool;
-    let (dir, lc) = staged_config(&["output.vtu.every=1000"]);
+    let (dir, lc) = staged_config(&["output.vtu.every=1000", "output.gsd.every=200"]);
     let prov = claymd::io::provenance::Provenance::default();
     let never = AtomicBool::new(false);
     let mut a = lc.start(&dir.join("a"), false, &prov).unwrap();
@@ -229,12 +229,13 @@ fn a_schedule_writes_one_curve_row_per_target_and_resumes_bitwise() {
     assert_eq!(rows.iter().map(|r| col(r, "converged")).collect::<Vec<_>>(), vec![1.0, 1.0, 0.0]);
     // the same schedule interrupted inside the second stage and resumed ends identically
     let at = a.sim().system().step - 700;
-    // the VTK frames too: every 1000 steps and at each stage's end, listed once each
+    // the VTK frames and the GSD trajectory too: the VTK frames every 1000 steps and at each
+    // stage's end, listed once each
     let frames: Vec<String> =
         std::fs::read_dir(dir.join("a/vtu")).unwrap().map(|e| format!("vtu/{}", e.unwrap().file_name().to_str().unwrap())).collect();
     let pvd = std::fs::read_to_string(dir.join("a/trajectory.pvd")).unwrap();
     assert!(frames.len() >= 5 && frames.iter().all(|f| pvd.matches(f.as_str()).count() == 1), "{frames:?} in {pvd}");
-    let mut files: Vec<&str> = vec!["curves.csv", "thermo.csv", "dump.lammpstrj", "trajectory.pvd"];
+    let mut files: Vec<&str> = vec!["curves.csv", "thermo.csv", "dump.lammpstrj", "trajectory.pvd", "trajectory.gsd"];
     files.extend(frames.iter().map(String::as_str));
     assert_resumes_bitwise(&lc, &dir, &a, at, &files);
     let _ = std::fs::remove_dir_all(&dir);

@@ -22,6 +22,17 @@ pub struct OutputConfig {
     /// VTK XML frames for ParaView (`vtu/frame_<step>.vtu` and `trajectory.pvd`)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vtu: Option<VtuConfig>,
+    /// a GSD trajectory for HOOMD-blue, OVITO and freud (`trajectory.gsd`)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gsd: Option<GsdConfig>,
+}
+
+/// `[output.gsd]`: frames of `trajectory.gsd` (HOOMD's schema; docs/outputs.md#gsd).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GsdConfig {
+    /// steps between frames; step 0 and the end of each stage are always written
+    pub every: u64,
 }
 
 /// `[output.vtu]`: one `.vtu` file per frame and the `trajectory.pvd` collection
@@ -64,6 +75,7 @@ impl Default for OutputConfig {
             dump: DumpConfig::default(),
             trace: None,
             vtu: None,
+            gsd: None,
         }
     }
 }

@@ -80,6 +80,7 @@ impl LoadedConfig {
                 dump_columns,
                 trace,
                 vtu_every: c.output.vtu.as_ref().map(|v| v.every),
+                gsd_every: c.output.gsd.as_ref().map(|g| g.every),
             },
             resolved_toml: self.resolved_toml(),
         })

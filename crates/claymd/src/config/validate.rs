@@ -457,6 +457,9 @@ pub fn validate(c: &Config) -> Vec<ConfigProblem> {
     if c.output.vtu.as_ref().is_some_and(|v| v.every == 0) {
         p.push("output.vtu.every", 0, "must be ≥ 1 (steps between frames; leave [output.vtu] out for none)");
     }
+    if c.output.gsd.as_ref().is_some_and(|g| g.every == 0) {
+        p.push("output.gsd.every", 0, "must be ≥ 1 (steps between frames; leave [output.gsd] out for none)");
+    }
     if c.output.dump.columns.is_empty() {
         p.push("output.dump.columns", "[]", "give at least one column");
     }

@@ -6,6 +6,7 @@ pub mod csv;
 pub mod curves;
 pub mod dump;
 pub mod gaps;
+pub mod gsd;
 pub mod lammps_data;
 pub mod provenance;
 pub mod thermo;

@@ -19,6 +19,7 @@ use crate::integrate::fire::{FireParams, FireState};
 use crate::io::curves::{CurvePoint, CurvesWriter};
 use crate::io::dump::DumpWriter;
 use crate::io::gaps::{GapRow, GapsWriter};
+use crate::io::gsd::{FrameLog, GsdWriter};
 use crate::io::provenance::Provenance;
 use crate::io::thermo::ThermoWriter;
 use crate::io::trace::{TracePoint, TraceWriter};
@@ -47,6 +48,8 @@ pub mod files {
     pub const GAPS: &str = "gaps.csv";
     /// the VTK collection of `[output.vtu]` (its frames are in [`crate::io::vtu::FRAMES_DIR`])
     pub const VTU: &str = crate::io::vtu::COLLECTION;
+    /// the GSD trajectory of `[output.gsd]`
+    pub const GSD: &str = crate::io::gsd::FILE;
 }
 
 /// Why a run stopped.
@@ -113,6 +116,7 @@ pub struct Driver {
     thermo: ThermoWriter,
     dump: DumpWriter,
     vtu: Option<VtuWriter>,
+    gsd: Option<GsdWriter>,
     trace: Option<Trace>,
     schedule: Option<Schedule>,
     total_steps: u64,
@@ -122,7 +126,17 @@ pub struct Driver {
 
 fn prepare_out_dir(dir: &Path, force: bool) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let ours = [files::RUN_TOML, files::THERMO, files::DUMP, files::CHECKPOINT, files::PROVENANCE, files::CURVES, files::GAPS, files::VTU];
+    let ours = [
+        files::RUN_TOML,
+        files::THERMO,
+        files::DUMP,
+        files::CHECKPOINT,
+        files::PROVENANCE,
+        files::CURVES,
+        files::GAPS,
+        files::VTU,
+        files::GSD,
+    ];
     for f in ours {
         let p = dir.join(f);
         if p.exists() {
@@ -155,7 +169,7 @@ impl Driver {
         let steps = plan.steps;
         let mut d = Driver::assemble(plan, sim, out_dir, StageState::default(), x0, steps, None)?;
         d.thermo.write(&d.sim.thermo_with_microfabric())?;
-        d.write_frames(true, true)?;
+        d.write_frames(true, true, true)?;
         d.write_trace()?;
         d.apply_target()?;
         d.checkpoint()?;
@@ -227,6 +241,11 @@ impl Driver {
             vtu: match plan.output.vtu_every {
                 Some(_) => Some(VtuWriter::open(out_dir, resumed_at)?),
                 None => None,
+            },
+            gsd: match (plan.output.gsd_every, resumed_at) {
+                (None, _) => None,
+                (Some(_), None) => Some(GsdWriter::create(&out_dir.join(files::GSD))?),
+                (Some(_), Some(step)) => Some(GsdWriter::resume(&out_dir.join(files::GSD), step)?),
             },
             trace,
             schedule,
@@ -433,13 +452,26 @@ impl Driver {
         Ok(StageEvent::Running)
     }
 
-    /// A frame of the LAMMPS dump and of the VTK output (where on), as asked.
-    fn write_frames(&mut self, dump: bool, vtu: bool) -> Result<()> {
+    /// A frame of the LAMMPS dump, the VTK output and the GSD trajectory (those on), as asked.
+    fn write_frames(&mut self, dump: bool, vtu: bool, gsd: bool) -> Result<()> {
         if dump {
             self.dump.write_frame(self.sim.system())?;
         }
         if let Some(w) = self.vtu.as_mut().filter(|_| vtu) {
             w.write_frame(self.sim.system(), &self.sim.coordination())?;
+        }
+        if let Some(w) = self.gsd.as_mut().filter(|_| gsd) {
+            // the current target (the last one once every target is closed)
+            let target = self.schedule.as_ref().and_then(|s| {
+                let k = s.state.target.min(self.plan.targets.len().saturating_sub(1));
+                self.plan.targets.get(k)
+            });
+            let log = FrameLog {
+                stress: self.sim.stress_and_kinetic().0,
+                stage: target.map_or(0, |t| t.stage as u32 + 1),
+                target_kpa: target.map_or(f64::NAN, |t| t.target),
+            };
+            w.write_frame(self.sim.system(), &log)?;
         }
         Ok(())
     }
@@ -554,7 +586,8 @@ impl Driver {
             let stage_end = std::mem::take(&mut self.stage_ended);
             let dump = out.dump_every > 0 && (s % out.dump_every == 0 || stage_end);
             let vtu = out.vtu_every.is_some_and(|every| s % every == 0 || stage_end);
-            self.write_frames(dump, vtu)?;
+            let gsd = out.gsd_every.is_some_and(|every| s % every == 0 || stage_end);
+            self.write_frames(dump, vtu, gsd)?;
             if self.trace.as_ref().is_some_and(|t| s % t.every == 0) {
                 self.write_trace()?;
             }

@@ -158,6 +158,8 @@ pub struct OutputPlan {
     pub trace: Option<TracePlan>,
     /// steps between VTK frames (None: no VTK output)
     pub vtu_every: Option<u64>,
+    /// steps between GSD frames (None: no GSD output)
+    pub gsd_every: Option<u64>,
 }
 
 /// `[output.trace]`, resolved.
