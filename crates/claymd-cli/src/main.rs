@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand};
 use claymd::config::LoadedConfig;
 use claymd::io::provenance::{utc_now, Provenance};
-use claymd::protocol::{Driver, StopReason};
+use claymd::protocol::{Driver, Progress, StopReason};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -153,7 +153,7 @@ fn progress_bar(quiet: bool, total: u64, start: u64) -> ProgressBar {
     }
     let pb = ProgressBar::new(total);
     pb.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps  {per_sec}  ETA {eta}")
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
             .expect("template")
             .progress_chars("=> "),
     );
@@ -178,19 +178,29 @@ impl PlainProgress {
         PlainProgress { t0: now, last: now, every: std::time::Duration::from_secs_f64(secs.unwrap_or(30.0)), first_step }
     }
 
-    fn tick(&mut self, step: u64, total: u64) {
+    fn tick(&mut self, p: &Progress) {
         let now = std::time::Instant::now();
         if now - self.last < self.every {
             return;
         }
         self.last = now;
         let el = (now - self.t0).as_secs_f64();
+        let (step, total) = (p.step, p.total);
         let rate = (step - self.first_step) as f64 / el.max(1e-9);
         let (h, m, sec) = ((el / 3600.0) as u64, (el / 60.0) as u64 % 60, el as u64 % 60);
         eprintln!(
-            "[{h:02}:{m:02}:{sec:02}] step {step} of at most {total} ({:.1} %), {rate:.0} steps/s",
-            100.0 * step as f64 / total.max(1) as f64
+            "[{h:02}:{m:02}:{sec:02}] step {step} of at most {total} ({:.1} %), {rate:.0} steps/s; {}",
+            100.0 * step as f64 / total.max(1) as f64,
+            where_it_is(p)
         );
+    }
+}
+
+/// The stage, target, stress and void ratio of a run, for its progress.
+fn where_it_is(p: &Progress) -> String {
+    match p.target {
+        Some((stage, target)) => format!("stage {stage}, target {target} kPa: σ {:.4} kPa, e {:.4}", p.stress, p.void_ratio),
+        None => format!("p {:.4} kPa, e {:.4}", p.stress, p.void_ratio),
     }
 }
 
@@ -225,11 +235,14 @@ fn drive(mut d: Driver, flag: Arc<AtomicBool>, dir: &Path, quiet: bool, watch: b
     let plain = (!quiet && !std::io::stderr().is_terminal()).then(|| PlainProgress::new(d.sim().system().step));
     let mut plain = plain;
     let res = rayon::scope(|_| {
-        d.run(&flag, &mut |s, total| {
-            pb.set_length(total);
-            pb.set_position(s);
-            if let Some(p) = &mut plain {
-                p.tick(s, total);
+        d.run_with(&flag, &mut |p| {
+            pb.set_length(p.total);
+            pb.set_position(p.step);
+            if p.step % 1024 == 0 {
+                pb.set_message(where_it_is(p));
+            }
+            if let Some(plain) = &mut plain {
+                plain.tick(p);
             }
         })
     });
@@ -259,7 +272,12 @@ fn drive(mut d: Driver, flag: Arc<AtomicBool>, dir: &Path, quiet: bool, watch: b
         if let Some(p) = summary.profile.filter(|p| p.steps > 0) {
             eprintln!("{}", phase_line(&p));
         }
-        eprintln!("outputs in {}: thermo.csv, dump.lammpstrj, checkpoint.bin, run.toml, provenance.toml", dir.display());
+        let trajectories: String = [claymd::protocol::files::GSD, claymd::protocol::files::VTU]
+            .iter()
+            .filter(|f| dir.join(f).exists())
+            .map(|f| format!(", {f}"))
+            .collect();
+        eprintln!("outputs in {}: thermo.csv, dump.lammpstrj{trajectories}, checkpoint.bin, run.toml, provenance.toml", dir.display());
     }
     if summary.reason == StopReason::Completed && dir.join("curves.csv").exists() {
         for f in stage_figures(dir) {

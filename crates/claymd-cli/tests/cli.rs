@@ -974,5 +974,23 @@ fn a_run_whose_stderr_is_a_file_prints_plain_progress_lines() {
     let lines: Vec<&str> = err.lines().filter(|l| l.contains(" of at most 400 (")).collect();
     assert!(lines.len() >= 10, "a progress line per report: {err}");
     assert!(lines.last().unwrap().contains("step 400 of at most 400 (100.0 %)"), "{err}");
+    // a plain run says its pressure and void ratio
+    let e0: f64 = lines[0].rsplit(", e ").next().unwrap().parse().unwrap();
+    assert!(lines[0].contains("; p ") && e0 > 0.0, "{}", lines[0]);
+    // a staged run says its stage, target, controlled stress and void ratio
+    let staged = dir.join("staged");
+    let o = Command::new(env!("CARGO_BIN_EXE_claymd"))
+        .args(["run", "-o", staged.to_str().unwrap(), "--threads", "1"])
+        .args(["--set", "stage[1].max_steps=300", "--set", "stage[1].on_budget=\"continue\""])
+        .args(["--set", "stage[2].max_steps=60", "--set", "stage[2].on_budget=\"continue\""])
+        .env("CLAYMD_PROGRESS_EVERY_S", "0")
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("; stage 2, target 0.1 kPa: σ "), "the isotropic stage: {err}");
+    assert!(err.contains("; stage 3, target 1000 kPa: σ "), "the last oedometer target: {err}");
+    assert!(err.contains("trajectory.gsd, trajectory.pvd"), "the default's trajectories are named: {err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -52,6 +52,22 @@ pub mod files {
     pub const GSD: &str = crate::io::gsd::FILE;
 }
 
+/// Where a run is, as [`Driver::run_with`] reports it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// the current step
+    pub step: u64,
+    /// the most steps the run can still take to (the targets' budgets for a staged run)
+    pub total: u64,
+    /// the current stage (from 1, as in curves.csv) and its target (kPa); None for a plain run
+    pub target: Option<(usize, f64)>,
+    /// the controlled stress of the current target (kPa; p', σ'v, or for an each-axis
+    /// target the normal stress farthest from it), or p' for a plain run
+    pub stress: f64,
+    /// the void ratio
+    pub void_ratio: f64,
+}
+
 /// Why a run stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StopReason {
@@ -522,6 +538,30 @@ impl Driver {
 
     /// Step until the run is done or an interrupt. `progress(step, total)` is called as it goes.
     pub fn run(&mut self, interrupt: &AtomicBool, progress: &mut dyn FnMut(u64, u64)) -> Result<RunSummary> {
+        self.run_with(interrupt, &mut |p| progress(p.step, p.total))
+    }
+
+    /// Where the run is now: its step, its bound, the current target, stress and void ratio.
+    pub fn progress(&self) -> Progress {
+        let target = self.schedule.as_ref().and_then(|s| {
+            // a held target is the one before the current index; a finished schedule shows its last
+            let k = match s.state.held {
+                Some(_) => s.state.target.saturating_sub(1),
+                None => s.state.target.min(self.plan.targets.len().saturating_sub(1)),
+            };
+            self.plan.targets.get(k).map(|t| (t.stage + 1, t.target))
+        });
+        let diag = self.sim.stress_diag();
+        let stress = match self.sim.servo() {
+            Some(s) if target.is_some() => s.measured(diag),
+            _ => (diag.x + diag.y + diag.z) / 3.0,
+        };
+        Progress { step: self.sim.system().step, total: self.total_steps, target, stress, void_ratio: self.sim.system().void_ratio() }
+    }
+
+    /// [`run`](Self::run), with `progress` given where the run is ([`Progress`]) every 16
+    /// steps and at the last.
+    pub fn run_with(&mut self, interrupt: &AtomicBool, progress: &mut dyn FnMut(&Progress)) -> Result<RunSummary> {
         let t0 = std::time::Instant::now();
         self.sim.enable_profile();
         let first = self.sim.system().step;
@@ -595,7 +635,7 @@ impl Driver {
                 self.checkpoint()?;
             }
             if s % 16 == 0 || s == self.total_steps {
-                progress(s, self.total_steps);
+                progress(&self.progress());
             }
             if reason == StopReason::BudgetSpent {
                 break;

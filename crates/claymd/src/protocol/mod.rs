@@ -8,7 +8,7 @@ pub mod simulation;
 pub mod stage;
 pub mod state;
 
-pub use driver::{files, Driver, RunSummary, StopReason};
+pub use driver::{files, Driver, Progress, RunSummary, StopReason};
 pub use plan::{Motion, OutputPlan, Plan, Target, TracePlan};
 pub use simulation::{Ledger, RelaxOutcome, RelaxTolerance, Simulation, Snapshot, StepProfile};
 pub use stage::{Equilibrium, StageState, Undo, WindowSample, MAX_HALVINGS};
