@@ -198,7 +198,7 @@ fn clay(c: &InteractionConfig, species: &[Species], upsilon: f64, mu: f64, a_exp
         forces: c.forces.unwrap_or_default(),
         gap: c.gap.unwrap_or_default(),
         weights: c.weights.unwrap_or_default(),
-        h_assoc: c.h_assoc.unwrap_or(0.02),
+        h_assoc: c.h_assoc.unwrap_or(crate::interaction::model::DEFAULT_H_ASSOC),
     };
     let radii: Vec<DVec3> = species.iter().map(|s| s.radii).collect();
     Clay::new(params, &radii)

@@ -8,6 +8,10 @@ use crate::math::DVec3;
 use crate::neighbor::NeighborList;
 use crate::system::{ContactHistory, Species, System};
 
+/// The gap up to which a pair counts as associated (µm, 20 nm) unless `[interaction] h_assoc`
+/// says otherwise ([model: observables](../../../docs/model.md#observables)).
+pub const DEFAULT_H_ASSOC: f64 = 0.02;
+
 /// The pair interaction of a run, with its force-loop buffers.
 #[derive(Clone)]
 pub enum Model {
@@ -74,11 +78,11 @@ impl Model {
         }
     }
 
-    /// Gap up to which a pair counts as associated (µm): the clay potential's `h_assoc`, 20 nm
-    /// for Gay-Berne (which has no such parameter).
+    /// Gap up to which a pair counts as associated (µm): the clay potential's `h_assoc`,
+    /// [`DEFAULT_H_ASSOC`] for Gay-Berne (which has no such parameter).
     pub fn h_assoc(&self) -> f64 {
         match self {
-            Model::GayBerne { .. } => 0.02,
+            Model::GayBerne { .. } => DEFAULT_H_ASSOC,
             Model::Clay { pot, .. } => pot.params().h_assoc,
         }
     }
