@@ -30,6 +30,37 @@ pub struct RunCurve {
     /// its colour's index in the palette (None: its place in the figure), so that a value
     /// keeps its colour in every panel of a panel figure
     pub color: Option<usize>,
+    /// what the run is, for the title when every run of a figure shares it ([`context`])
+    pub context: String,
+}
+
+/// What the run in `dir` is, from its `run.toml`: the pore water of its preset (`pH 8`) and its
+/// number of platelets; empty when neither is known.
+pub fn context(dir: &Path) -> String {
+    let Some(t) = std::fs::read_to_string(dir.join("run.toml")).ok().and_then(|s| s.parse::<toml::Table>().ok()) else {
+        return String::new();
+    };
+    let mut parts = Vec::new();
+    if let Some(p) = t.get("interaction").and_then(|i| i.get("preset")).and_then(|v| v.as_str()) {
+        parts.push(preset_name(p));
+    }
+    if let Some(n) = t.get("system").and_then(|s| s.get("lattice")).and_then(|l| l.get("n")).and_then(|v| v.as_array()) {
+        parts.push(format!("{} platelets", n.iter().filter_map(|x| x.as_integer()).product::<i64>()));
+    }
+    parts.join(", ")
+}
+
+/// `kaolinite-ph8` → `pH 8`; another preset by its name.
+fn preset_name(p: &str) -> String {
+    p.strip_prefix("kaolinite-ph").map_or_else(|| p.to_string(), |ph| format!("pH {ph}"))
+}
+
+/// A figure's title with the context its runs share.
+fn titled(title: &str, runs: &[&RunCurve]) -> String {
+    match runs.first().map(|r| r.context.as_str()) {
+        Some(c) if !c.is_empty() && runs.iter().all(|r| r.context == c) => format!("{title} ({c})"),
+        _ => title.to_string(),
+    }
 }
 
 /// File names of the figures.
@@ -169,7 +200,7 @@ fn chart(path: &Path, p: &Panel<'_>, runs: &[RunCurve]) -> Result<(), String> {
     {
         let root = BitMapBackend::new(&tmp, (1000, 700)).into_drawing_area();
         root.fill(&WHITE).map_err(|x| x.to_string())?;
-        draw(&root, p.title, p, runs, xr, yr)?;
+        draw(&root, &titled(p.title, &runs.iter().collect::<Vec<_>>()), p, runs, xr, yr)?;
         root.present().map_err(|x| x.to_string())?;
     }
     std::fs::rename(&tmp, path).map_err(|x| x.to_string())
@@ -214,7 +245,8 @@ fn draw_panels(
     yr: Range,
 ) -> Result<(), String> {
     root.fill(&WHITE).map_err(|x| x.to_string())?;
-    let body = root.titled(p.title, ("sans-serif", 26)).map_err(|x| x.to_string())?;
+    let all: Vec<&RunCurve> = groups.iter().flat_map(|g| &g.runs).collect();
+    let body = root.titled(&titled(p.title, &all), ("sans-serif", 26)).map_err(|x| x.to_string())?;
     for (area, g) in body.split_evenly((rows, cols)).iter().zip(groups) {
         draw(area, &g.title, p, &g.runs, xr, yr)?;
     }
@@ -331,15 +363,25 @@ pub fn labels(dirs: &[PathBuf]) -> Vec<String> {
         return dirs.iter().map(|d| name(d)).collect();
     }
     flat.iter()
-        .map(|m| {
-            differing
-                .iter()
-                .take(4)
-                .map(|k| format!("{} = {}", short(k), m.get(*k).map_or("–", |s| s.as_str())))
-                .collect::<Vec<_>>()
-                .join(", ")
-        })
+        .map(|m| differing.iter().take(4).map(|k| pretty(k, m.get(*k).map_or("–", |s| s.as_str()))).collect::<Vec<_>>().join(", "))
         .collect()
+}
+
+/// A legend entry for the key `k` at value `v`, as a physicist writes it: `μ = 0.25`,
+/// `h_f = 20 nm`, `pH 4`, `seed 2`, `1000 platelets`; other keys as `friction.cap = …`.
+pub fn pretty(k: &str, v: &str) -> String {
+    let num = v.parse::<f64>().ok();
+    match (short(k).as_str(), num) {
+        ("friction.mu", _) => format!("μ = {v}"),
+        ("friction.h_f", Some(h)) => format!("h_f = {} nm", short_number(h * 1e3)),
+        ("interaction.preset", _) => preset_name(v.trim_matches('"')),
+        ("lattice.seed", _) => format!("seed {v}"),
+        ("lattice.n", _) => {
+            let n: i64 = v.trim_matches(|c| c == '[' || c == ']').split(',').filter_map(|x| x.trim().parse::<i64>().ok()).product();
+            format!("{n} platelets")
+        }
+        (s, _) => format!("{s} = {v}"),
+    }
 }
 
 /// The last two components of a dotted key (`stage[2].friction.mu` → `friction.mu`).
@@ -355,7 +397,7 @@ pub fn load(dirs: &[PathBuf]) -> Result<Vec<RunCurve>, String> {
         .zip(labels)
         .map(|(d, label)| {
             let rows = claymd::io::curves::read(&d.join("curves.csv")).map_err(|e| e.to_string())?;
-            Ok(RunCurve { label, rows, color: None })
+            Ok(RunCurve { label, rows, color: None, context: context(d) })
         })
         .collect()
 }
@@ -366,7 +408,7 @@ pub fn load_labelled(items: &[(PathBuf, String, usize)]) -> Result<Vec<RunCurve>
         .iter()
         .map(|(d, label, color)| {
             let rows = claymd::io::curves::read(&d.join("curves.csv")).map_err(|e| e.to_string())?;
-            Ok(RunCurve { label: label.clone(), rows, color: Some(*color) })
+            Ok(RunCurve { label: label.clone(), rows, color: Some(*color), context: context(d) })
         })
         .collect()
 }
@@ -400,6 +442,17 @@ mod tests {
     use super::*;
 
     #[test]
+    fn legends_name_the_parameters_as_physicists_write_them() {
+        assert_eq!(pretty("friction.mu", "0.25"), "μ = 0.25");
+        assert_eq!(pretty("stage[2].friction.h_f", "0.02"), "h_f = 20 nm");
+        assert_eq!(pretty("friction.h_f", "0.2"), "h_f = 200 nm");
+        assert_eq!(pretty("interaction.preset", "\"kaolinite-ph4\""), "pH 4");
+        assert_eq!(pretty("system.lattice.seed", "2"), "seed 2");
+        assert_eq!(pretty("system.lattice.n", "[10, 10, 10]"), "1000 platelets");
+        assert_eq!(pretty("friction.cap", "\"repulsive\""), "friction.cap = \"repulsive\"");
+    }
+
+    #[test]
     fn the_legend_goes_to_the_corner_the_lines_leave_free() {
         use SeriesLabelPosition as P;
         let line = |pts: &[(f64, f64)]| pts.iter().map(|&(x, y)| (x, y, true)).collect::<Vec<_>>();
@@ -422,7 +475,12 @@ mod tests {
     #[test]
     fn the_stress_axis_spans_whole_decades_without_opening_one_for_a_target_met_just_above() {
         let p = &panels()[0];
-        let run = |s: &[f64]| RunCurve { label: "r".into(), rows: s.iter().map(|&x| row(2, x, 0.8)).collect(), color: None };
+        let run = |s: &[f64]| RunCurve {
+            label: "r".into(),
+            rows: s.iter().map(|&x| row(2, x, 0.8)).collect(),
+            color: None,
+            context: String::new(),
+        };
         let (x, _) = ranges(p, [&run(&[9.97, 100.0, 1000.003])]).unwrap();
         assert_eq!(x, (9.97, 1000.003), "within 2 % of a decade: the decade, stretched to the point");
         let (x, _) = ranges(p, [&run(&[15.8, 1100.0])]).unwrap();
@@ -443,7 +501,7 @@ mod tests {
         let run = |label: &str, pts: &[(f64, f64)]| {
             let targets = [10.0, 100.0, 200.0, 50.0, 10.0, 50.0, 200.0, 1000.0];
             let rows = pts.iter().zip(targets).map(|(&(s, e), t)| CurveRow { sigma_v: s, ..row(2, t, e) }).collect();
-            RunCurve { label: label.into(), rows, color: Some(0) }
+            RunCurve { label: label.into(), rows, color: Some(0), context: String::new() }
         };
         let groups = [
             PanelGroup {
@@ -506,6 +564,7 @@ mod tests {
             label: label.into(),
             rows: vec![row(2, 10.0, e0), row(2, 100.0, e0 - 0.01), row(2, 1000.0, e0 - 0.03)],
             color: Some(if label.ends_with("0.0") { 0 } else { 1 }),
+            context: String::new(),
         };
         let groups = vec![
             PanelGroup { title: "h_f = 0.02".into(), runs: vec![run("mu = 0.0", 0.80), run("mu = 1.0", 0.82)] },

@@ -310,7 +310,8 @@ fn stage_figures(dir: &Path) -> Vec<PathBuf> {
         }
     };
     let name = dir.file_name().map_or_else(|| dir.display().to_string(), |s| s.to_string_lossy().into_owned());
-    match curves_plot::figures(dir, &[curves_plot::RunCurve { label: name, rows: rows.clone(), color: None }]) {
+    let run = curves_plot::RunCurve { label: name, rows: rows.clone(), color: None, context: curves_plot::context(dir) };
+    match curves_plot::figures(dir, &[run]) {
         Ok(f) => out.extend(f),
         Err(e) => eprintln!("warning: no curve figures: {e}"),
     }

@@ -669,8 +669,8 @@ fn panel_groups(runs: &[Run], dirs: &[PathBuf], complete: &[bool]) -> Option<(Ve
             lines.push(rest);
             lines.len() - 1
         });
-        // a line's label: the other axes as the legends of `claymd plot` name them (`friction.mu = 1.0`)
-        let label = r.params[by..].iter().map(|(a, v)| format!("{} = {v}", curves_plot::short(a))).collect::<Vec<_>>().join(", ");
+        // a line's label: the other axes as the legends of `claymd plot` name them (`μ = 1.0`)
+        let label = r.params[by..].iter().map(|(a, v)| curves_plot::pretty(a, v)).collect::<Vec<_>>().join(", ");
         if !firsts.contains(&key[0]) {
             firsts.push(key[0].clone());
         }
@@ -690,7 +690,7 @@ fn panel_groups(runs: &[Run], dirs: &[PathBuf], complete: &[bool]) -> Option<(Ve
     }
     let titled = groups
         .into_iter()
-        .map(|(key, dirs)| (axes.iter().zip(&key).map(|(a, v)| format!("{} = {v}", short(a))).collect::<Vec<_>>().join(", "), dirs))
+        .map(|(key, dirs)| (axes.iter().zip(&key).map(|(a, v)| curves_plot::pretty(a, v)).collect::<Vec<_>>().join(", "), dirs))
         .collect();
     let rows = if by == 2 { firsts.len() } else { 1 };
     Some((titled, rows, axes[..by].iter().map(|a| short(a)).collect::<Vec<_>>().join("_")))
@@ -796,14 +796,17 @@ mod tests {
         let (groups, rows, suffix) = panel_groups(&runs, &dirs, &complete).unwrap();
         assert_eq!((rows, suffix.as_str()), (2, "preset_h_f"));
         let titles: Vec<&str> = groups.iter().map(|g| g.0.as_str()).collect();
-        assert_eq!(titles, ["preset = ph4, h_f = 0.02", "preset = ph4, h_f = 0.2", "preset = ph8, h_f = 0.02", "preset = ph8, h_f = 0.2"]);
+        assert_eq!(
+            titles,
+            ["preset = ph4, h_f = 20 nm", "preset = ph4, h_f = 200 nm", "preset = ph8, h_f = 20 nm", "preset = ph8, h_f = 200 nm"]
+        );
         let counts: Vec<usize> = groups.iter().map(|g| g.1.len()).collect();
         assert_eq!(counts, [2, 0, 2, 2]);
         assert_eq!(
             groups[2].1,
             [
-                (PathBuf::from("preset=ph8_friction.h_f=0.02_friction.mu=0.0"), "friction.mu = 0.0".to_string(), 0),
-                (PathBuf::from("preset=ph8_friction.h_f=0.02_friction.mu=1.0"), "friction.mu = 1.0".to_string(), 1)
+                (PathBuf::from("preset=ph8_friction.h_f=0.02_friction.mu=0.0"), "μ = 0.0".to_string(), 0),
+                (PathBuf::from("preset=ph8_friction.h_f=0.02_friction.mu=1.0"), "μ = 1.0".to_string(), 1)
             ]
         );
     }
@@ -817,7 +820,7 @@ mod tests {
         assert_eq!((groups.len(), rows, suffix.as_str()), (2, 1, "h_f"));
         // a value of μ keeps its label and colour in every panel, even where it is alone
         let (done, _, _) = panel_groups(&runs, &dirs, &[true, true, false, true]).unwrap();
-        assert_eq!(done[1].1, [(dirs[3].clone(), "friction.mu = 0.5".to_string(), 1)]);
+        assert_eq!(done[1].1, [(dirs[3].clone(), "μ = 0.5".to_string(), 1)]);
         // only one panel with a finished run: no panel figure
         assert!(panel_groups(&runs, &dirs, &[true, true, false, false]).is_none());
         let one: Vec<Run> = ["0.0", "0.5"].iter().map(|mu| run(&[("friction.mu", mu)])).collect();
