@@ -13,6 +13,15 @@ pub struct ConfigProblem {
     pub allowed: String,
 }
 
+/// For problems of `[[stage]]` keys: how `stage[i]` counts, beside `curves.csv`'s stage column.
+fn stage_note(problems: &[ConfigProblem]) -> &'static str {
+    if problems.iter().any(|p| p.path.starts_with("stage[")) {
+        "\n  (stage[i] counts the [[stage]] tables from 0, as --set paths do; curves.csv, the figures and the progress number stages from 1)"
+    } else {
+        ""
+    }
+}
+
 impl std::fmt::Display for ConfigProblem {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{} = {}: {}", self.path, self.value, self.allowed)
@@ -32,7 +41,7 @@ pub enum Error {
         message: String,
     },
     /// The configuration parsed but has invalid values; all problems are listed.
-    #[error("{path}: invalid configuration\n{}", problems.iter().map(|p| format!("  - {p}")).collect::<Vec<_>>().join("\n"))]
+    #[error("{path}: invalid configuration\n{}{}", problems.iter().map(|p| format!("  - {p}")).collect::<Vec<_>>().join("\n"), stage_note(problems))]
     ConfigInvalid {
         /// file (or `<built-in default>`)
         path: String,
@@ -114,5 +123,19 @@ impl Error {
     /// Wrap an I/O error with its path.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io { path: path.into(), source }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stage_problem_says_how_stages_are_counted() {
+        let p = |path: &str| ConfigProblem { path: path.into(), value: "1".into(), allowed: "≥ 2".into() };
+        let with = Error::ConfigInvalid { path: "a.toml".into(), problems: vec![p("stage[2].max_steps")] }.to_string();
+        assert!(with.contains("stage[2].max_steps = 1") && with.contains("counts the [[stage]] tables from 0"), "{with}");
+        let without = Error::ConfigInvalid { path: "a.toml".into(), problems: vec![p("friction.mu")] }.to_string();
+        assert!(!without.contains("[[stage]]"), "{without}");
     }
 }
