@@ -9,6 +9,7 @@ e–log σ'v and K0–σ'v of both with matplotlib.
 then not converged: a demonstration of the API, not a result).
 """
 import sys
+import time
 
 import matplotlib
 
@@ -28,14 +29,23 @@ for mu in [0.0, 1.0]:
         cfg.set("stage[1].on_budget", "continue")
         cfg.set("stage[2].on_budget", "continue")
     out = f"runs/python-oedometer-mu{mu}"
-    s = claymd.run(cfg, out, force=True, progress=lambda step, total: print(f"\r{out}: step {step}", end=""))
-    print(f"\r{out}: {s['reason']} after {s['steps_done']} steps, {s['wall_s']:.0f} s")
+    last = [time.monotonic()]
+
+    def progress(step, total):
+        # called every 16 steps: say where the run is once every five seconds
+        if time.monotonic() - last[0] >= 5.0:
+            last[0] = time.monotonic()
+            print(f"{out}: step {step} of at most {total}", flush=True)
+
+    s = claymd.run(cfg, out, force=True, progress=progress)
+    print(f"{out}: {s['reason']} after {s['steps_done']} steps, {s['wall_s']:.0f} s")
     c = claymd.open_run(out).curves
     loaded = c["stage"] == 3  # the oedometer stage (curves.csv counts stages from 1)
     ax_e.semilogx(c["sigma_v_kpa"][loaded], c["e"][loaded], "o-", label=f"μ = {mu}")
     ax_k.semilogx(c["sigma_v_kpa"][loaded], c["k0"][loaded], "o-", label=f"μ = {mu}")
-ax_e.set(xlabel="σ'v (kPa)", ylabel="void ratio e", title="pH 8, 288 platelets")
-ax_k.set(xlabel="σ'v (kPa)", ylabel="K0 = σ'h / σ'v", title="pH 8, 288 platelets")
+title = "pH 8, 288 platelets" + (" (--quick: not converged)" if quick else "")
+ax_e.set(xlabel="σ'v (kPa)", ylabel="void ratio e", title=title)
+ax_k.set(xlabel="σ'v (kPa)", ylabel="K0 = σ'h / σ'v", title=title)
 for ax in (ax_e, ax_k):
     ax.legend()
 fig.tight_layout()
