@@ -2,7 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use claymd::config::LoadedConfig;
-use claymd::io::provenance::{utc_now, Provenance};
+use claymd::io::provenance::Provenance;
 use claymd::protocol::{Driver, Progress, StopReason};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -340,15 +340,7 @@ fn stage_figures(dir: &Path) -> Vec<PathBuf> {
 }
 
 fn provenance(seeds: Vec<u64>) -> Provenance {
-    Provenance {
-        claymd_version: env!("CARGO_PKG_VERSION").to_string(),
-        git_commit: option_env!("CLAYMD_GIT_COMMIT").map(str::to_string),
-        command_line: std::env::args().collect(),
-        seeds,
-        threads: rayon::current_num_threads(),
-        start_time: utc_now(),
-        host: std::fs::read_to_string("/etc/hostname").ok().map(|s| s.trim().to_string()),
-    }
+    Provenance::now(option_env!("CLAYMD_GIT_COMMIT").map(str::to_string), std::env::args().collect(), seeds, rayon::current_num_threads())
 }
 
 /// `claymd run`: start the run of `lc` in `dir` and drive it to its end (or an interrupt).
@@ -356,15 +348,7 @@ pub(crate) fn start_run(lc: &LoadedConfig, dir: &Path, force: bool, quiet: bool,
     // before anything is written, so that a signal from now on leaves a checkpoint
     let flag = interrupt_flag();
     let c = &lc.config;
-    let mut seeds = Vec::new();
-    if let Some(l) = &c.system.lattice {
-        seeds.push(l.seed);
-    }
-    if let Some(v) = &c.system.velocity {
-        seeds.push(v.seed);
-    }
-    seeds.push(c.thermostat.seed);
-    let d = lc.start(dir, force, &provenance(seeds))?;
+    let d = lc.start(dir, force, &provenance(lc.seeds()))?;
     for w in d.sim().model().warnings(&d.sim().system().species, d.sim().dt()) {
         eprintln!("warning: {w}");
     }

@@ -3,7 +3,7 @@
 //! convert between Python and it, so that a run from Python writes what `claymd run` writes.
 
 use claymd::config::LoadedConfig;
-use claymd::io::provenance::{utc_now, Provenance};
+use claymd::io::provenance::Provenance;
 use claymd::protocol::{Driver, StopReason};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyTypeError};
@@ -240,24 +240,8 @@ fn run(
     force: bool,
 ) -> PyResult<PyObject> {
     let lc = config.loaded().map_err(|e| py_err(py, e))?;
-    let c = &lc.config;
-    let mut seeds = Vec::new();
-    if let Some(l) = &c.system.lattice {
-        seeds.push(l.seed);
-    }
-    if let Some(v) = &c.system.velocity {
-        seeds.push(v.seed);
-    }
-    seeds.push(c.thermostat.seed);
-    let prov = Provenance {
-        claymd_version: env!("CARGO_PKG_VERSION").to_string(),
-        git_commit: option_env!("CLAYMD_GIT_COMMIT").map(str::to_string),
-        command_line: vec!["python".into(), "claymd.run".into(), config.origin.clone()],
-        seeds,
-        threads: threads.unwrap_or(0),
-        start_time: utc_now(),
-        host: std::fs::read_to_string("/etc/hostname").ok().map(|s| s.trim().to_string()),
-    };
+    let command_line = vec!["python".into(), "claymd.run".into(), config.origin.clone()];
+    let prov = Provenance::now(None, command_line, lc.seeds(), threads.unwrap_or(0));
     let d = lc.start(&output, force, &prov).map_err(|e| py_err(py, e))?;
     drive(py, d, threads, progress)
 }

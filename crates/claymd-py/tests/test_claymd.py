@@ -24,6 +24,14 @@ SHORT = {
 }
 
 
+def short_config():
+    """The built-in default with the SHORT settings."""
+    cfg = claymd.Config.default()
+    for k, v in SHORT.items():
+        cfg.set(k, v)
+    return cfg
+
+
 def claymd_bin():
     exe = os.environ.get("CLAYMD_BIN") or shutil.which("claymd")
     if not exe:
@@ -82,9 +90,7 @@ def test_a_run_from_python_writes_the_curves_of_the_cli_byte_for_byte(tmp_path):
     for k, v in SHORT.items():
         args += ["--set", f"{k}={toml_literal(v)}"]
     subprocess.run(args, check=True)
-    cfg = claymd.Config.default()
-    for k, v in SHORT.items():
-        cfg.set(k, v)
+    cfg = short_config()
     calls = []
     s = claymd.run(cfg, tmp_path / "py", threads=1, progress=lambda step, total: calls.append((step, total)))
     assert s["reason"] == "completed", s
@@ -105,9 +111,7 @@ def test_a_run_from_python_writes_the_curves_of_the_cli_byte_for_byte(tmp_path):
 
 
 def test_an_interrupted_run_resumes_to_the_same_end(tmp_path):
-    cfg = claymd.Config.default()
-    for k, v in SHORT.items():
-        cfg.set(k, v)
+    cfg = short_config()
     cfg.set("output.checkpoint_every", 200)
     whole = claymd.run(cfg, tmp_path / "a", threads=1)
 
@@ -130,9 +134,7 @@ def test_an_interrupted_run_resumes_to_the_same_end(tmp_path):
 
 def test_the_vtk_frames_open_in_a_vtk_reader(tmp_path):
     meshio = pytest.importorskip("meshio")
-    cfg = claymd.Config.default()
-    for k, v in SHORT.items():
-        cfg.set(k, v)
+    cfg = short_config()
     cfg.set("output.vtu.every", 500)
     claymd.run(cfg, tmp_path / "v", threads=1)
     pvd = (tmp_path / "v" / "trajectory.pvd").read_text()
@@ -155,9 +157,7 @@ def test_the_vtk_frames_open_in_a_vtk_reader(tmp_path):
 
 def test_the_gsd_trajectory_opens_in_the_gsd_package(tmp_path):
     hoomd = pytest.importorskip("gsd.hoomd")
-    cfg = claymd.Config.default()
-    for k, v in SHORT.items():
-        cfg.set(k, v)
+    cfg = short_config()
     cfg.set("output.gsd.every", 100)
     claymd.run(cfg, tmp_path / "g", threads=1)
     dump = list(claymd.open_run(tmp_path / "g").frames())

@@ -85,6 +85,15 @@ impl LoadedConfig {
         Self::from_str(&text, &path.display().to_string(), &base, &name, overrides)
     }
 
+    /// The seeds of the run's random streams, those it has: the lattice's orientations, the
+    /// initial velocities, the thermostat.
+    pub fn seeds(&self) -> Vec<u64> {
+        let c = &self.config;
+        let mut seeds: Vec<u64> = c.system.lattice.iter().map(|l| l.seed).chain(c.system.velocity.iter().map(|v| v.seed)).collect();
+        seeds.push(c.thermostat.seed);
+        seeds
+    }
+
     /// The built-in default configuration.
     pub fn builtin(overrides: &[String]) -> Result<Self> {
         Self::from_str(DEFAULT_CONFIG, "<built-in default>", Path::new("."), "default", overrides)

@@ -21,6 +21,23 @@ pub struct Provenance {
     pub host: Option<String>,
 }
 
+impl Provenance {
+    /// The record of a run that starts now: this claymd's version, the build's `git_commit`
+    /// (when the front end knows it), the command line, the seeds and the worker threads; the
+    /// time and the host (`/etc/hostname`) are read here.
+    pub fn now(git_commit: Option<String>, command_line: Vec<String>, seeds: Vec<u64>, threads: usize) -> Provenance {
+        Provenance {
+            claymd_version: env!("CARGO_PKG_VERSION").to_string(),
+            git_commit,
+            command_line,
+            seeds,
+            threads,
+            start_time: utc_now(),
+            host: std::fs::read_to_string("/etc/hostname").ok().map(|s| s.trim().to_string()),
+        }
+    }
+}
+
 /// Current UTC time as RFC 3339 (`2026-12-13T06:04:32Z`).
 pub fn utc_now() -> String {
     let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0) as i64;
