@@ -6,7 +6,7 @@ use claymd::config::LoadedConfig;
 use claymd::dlvo::DomainPair;
 use claymd::interaction::clay::{Clay, ClayParams, ForceModel, GapModel, WeightModel};
 use claymd::interaction::PairInteraction;
-use claymd::math::{DVec3, Quat};
+use claymd::math::{random_orientation, DVec3, Quat};
 use claymd::system::Species;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -27,10 +27,6 @@ fn eval(c: &Clay, qi: Quat, qj: Quat, r: DVec3) -> Option<(claymd::interaction::
 
 fn energy(c: &Clay, qi: Quat, qj: Quat, r: DVec3) -> f64 {
     eval(c, qi, qj, r).unwrap().0.energy
-}
-
-fn random_quat(rng: &mut Xoshiro256PlusPlus) -> Quat {
-    Quat::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
 }
 
 fn rotate(q: Quat, theta: DVec3) -> Quat {
@@ -57,9 +53,9 @@ fn weight_direction(c: &Clay, qi: Quat, qj: Quat, r: DVec3) -> DVec3 {
 fn random_pair(c: &Clay, rng: &mut Xoshiro256PlusPlus, lo: f64, hi: f64, edge_on: bool) -> (Quat, Quat, DVec3) {
     let h_th = c.params().radial[0].h_th;
     loop {
-        let qi = random_quat(rng);
+        let qi = random_orientation(rng);
         let dir = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize();
-        let mut qj = random_quat(rng);
+        let mut qj = random_orientation(rng);
         let dist = 0.2 + 2.0 * rng.gen::<f64>();
         let r = dir * dist;
         if edge_on {
@@ -191,7 +187,7 @@ fn closest_point_weights_keep_offset_faces_faces_and_balance_angular_momentum() 
         let total = t.torque_i + t.torque_j + xi.cross(t.force_i) + (xi + r).cross(-t.force_i);
         let scale = t.force_i.length() * (xi + r).length() + t.torque_i.length();
         assert!(total.length() <= 1e-11 * scale, "Σ τ + x × F = {total:?}");
-        let g = random_quat(&mut rng);
+        let g = random_orientation(&mut rng);
         let (a, b) = (energy(&closest, qi, qj, r), energy(&closest, g * qi, g * qj, g.to_mat() * r));
         assert!((a - b).abs() <= 1e-10 * a.abs(), "{a} vs {b}");
     }
@@ -370,7 +366,7 @@ fn energy_is_invariant_under_a_global_rotation() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(10);
     for _ in 0..100 {
         let (qi, qj, r) = random_pair(&c, &mut rng, -0.01, 0.25, false);
-        let g = random_quat(&mut rng);
+        let g = random_orientation(&mut rng);
         let a = energy(&c, qi, qj, r);
         let b = energy(&c, g * qi, g * qj, g.to_mat() * r);
         assert!((a - b).abs() <= 1e-10 * a.abs(), "{a} vs {b}");

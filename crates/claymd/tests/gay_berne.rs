@@ -3,7 +3,7 @@
 
 use claymd::interaction::gay_berne::{GayBerne, GbPairCoeff, GbType};
 use claymd::interaction::{PairInteraction, PairTerms};
-use claymd::math::{DVec3, Quat};
+use claymd::math::{random_orientation, DVec3, Quat};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::collections::HashMap;
@@ -78,15 +78,11 @@ fn energies_forces_torques_match_lammps_test_vectors() {
     eprintln!("worst relative deviation from LAMMPS over 78 pairs: {worst:e}");
 }
 
-fn random_quat(rng: &mut Xoshiro256PlusPlus) -> Quat {
-    Quat::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
-}
-
 /// A random pair at a gap where the potential is smooth and sizeable.
 fn random_pair(gb: &GayBerne, rng: &mut Xoshiro256PlusPlus) -> (Quat, Quat, DVec3) {
     loop {
-        let qi = random_quat(rng);
-        let qj = random_quat(rng);
+        let qi = random_orientation(rng);
+        let qj = random_orientation(rng);
         let dir = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize();
         let si = gb.full_site(0, qi);
         let sj = gb.full_site(0, qj);
@@ -180,7 +176,7 @@ fn energy_is_invariant_under_a_global_rotation() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
     for _ in 0..100 {
         let (qi, qj, r) = random_pair(&gb, &mut rng);
-        let g = random_quat(&mut rng);
+        let g = random_orientation(&mut rng);
         let a = eval(&gb, qi, qj, r);
         let b = eval(&gb, g * qi, g * qj, g.to_mat() * r);
         assert!((a.energy - b.energy).abs() <= 1e-11 * a.energy.abs(), "{} vs {}", a.energy, b.energy);
@@ -213,7 +209,7 @@ fn sphere_limit_is_lennard_jones() {
         for _ in 0..50 {
             let r = 0.9 + 1.5 * rng.gen::<f64>();
             let dir = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize();
-            let t = eval(&gb, random_quat(&mut rng), random_quat(&mut rng), dir * r);
+            let t = eval(&gb, random_orientation(&mut rng), random_orientation(&mut rng), dir * r);
             let sr6 = (sigma / r).powi(6);
             let lj = 4.0 * eps * (sr6 * sr6 - sr6);
             let lj_f = 24.0 * eps * (2.0 * sr6 * sr6 - sr6) / r; // repulsive positive, along r̂ on j
@@ -252,7 +248,7 @@ fn pair_stiffness_of_spheres_is_the_lennard_jones_curvature() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
     let xs = [5.0, 6.0, 7.1, 8.5];
     for (k, x) in xs.iter().enumerate() {
-        p.push(k as u64 + 1, 0, DVec3::new(*x, 5.0, 5.0), random_quat(&mut rng));
+        p.push(k as u64 + 1, 0, DVec3::new(*x, 5.0, 5.0), random_orientation(&mut rng));
     }
     let sys = System {
         particles: p,
