@@ -496,9 +496,7 @@ mod tests {
             GbPairCoeff { epsilon: 1.2, sigma: 0.3 },
         ];
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
-        let q = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus| {
-            Quat::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
-        };
+        let q = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus| crate::math::random_orientation(rng);
         let mut compared = 0;
         for (upsilon, mu) in [(1.0, 1.0), (2.0, 1.7), (1.3, 0.8), (0.0, 1.0)] {
             let gb = GayBerne::new(1.0, upsilon, mu, 2.5, &types, coeff.clone()).unwrap();

@@ -163,9 +163,7 @@ mod tests {
         let e = exact_gap(&s, &s, r, DVec3::new(1.0, 0.2, 0.0));
         assert!((e.d - (r.length() - 1.0)).abs() < 1e-12);
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
-        let q = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus| {
-            Quat::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
-        };
+        let q = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus| crate::math::random_orientation(rng);
         for _ in 0..500 {
             let (gi, gj) = (g(q(&mut rng), DVec3::new(1.0, 1.0, 0.1)), g(q(&mut rng), DVec3::new(1.0, 1.0, 0.1)));
             let r = DVec3::new(rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5, rng.gen::<f64>() - 0.5).normalize()
