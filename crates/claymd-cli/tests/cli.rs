@@ -957,19 +957,21 @@ fn help_lists_the_exit_codes_and_dlvo_refuses_a_ph_outside_its_table() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `claymd ARGS` with stderr piped (so the bar is hidden) and a plain progress line at every
+/// report; its stderr, after checking that it succeeded.
+fn plain_progress(args: &[&str]) -> String {
+    let o = Command::new(env!("CARGO_BIN_EXE_claymd")).args(args).env("CLAYMD_PROGRESS_EVERY_S", "0").current_dir(repo()).output().unwrap();
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    err
+}
+
 #[test]
 fn a_run_whose_stderr_is_a_file_prints_plain_progress_lines() {
     // output() pipes stderr, so the bar is hidden and the plain lines stand in for it
     let dir = temp_dir("plain-progress");
     let out = dir.join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_claymd"))
-        .args(["run", "examples/quickstart.toml", "-o", out.to_str().unwrap(), "--threads", "1", "--set", "run.steps=400"])
-        .env("CLAYMD_PROGRESS_EVERY_S", "0")
-        .current_dir(repo())
-        .output()
-        .unwrap();
-    let err = stderr(&o);
-    assert!(o.status.success(), "{err}");
+    let err = plain_progress(&["run", "examples/quickstart.toml", "-o", out.to_str().unwrap(), "--threads", "1", "--set", "run.steps=400"]);
     assert!(err.contains(", 400 steps, "), "the header gives the run's steps: {err}");
     let lines: Vec<&str> = err.lines().filter(|l| l.contains(" of at most 400 (")).collect();
     assert!(lines.len() >= 10, "a progress line per report: {err}");
@@ -979,16 +981,21 @@ fn a_run_whose_stderr_is_a_file_prints_plain_progress_lines() {
     assert!(lines[0].contains("; p ") && e0 > 0.0, "{}", lines[0]);
     // a staged run says its stage, target, controlled stress and void ratio
     let staged = dir.join("staged");
-    let o = Command::new(env!("CARGO_BIN_EXE_claymd"))
-        .args(["run", "-o", staged.to_str().unwrap(), "--threads", "1"])
-        .args(["--set", "stage[1].max_steps=300", "--set", "stage[1].on_budget=\"continue\""])
-        .args(["--set", "stage[2].max_steps=60", "--set", "stage[2].on_budget=\"continue\""])
-        .env("CLAYMD_PROGRESS_EVERY_S", "0")
-        .current_dir(repo())
-        .output()
-        .unwrap();
-    let err = stderr(&o);
-    assert!(o.status.success(), "{err}");
+    let err = plain_progress(&[
+        "run",
+        "-o",
+        staged.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--set",
+        "stage[1].max_steps=300",
+        "--set",
+        "stage[1].on_budget=\"continue\"",
+        "--set",
+        "stage[2].max_steps=60",
+        "--set",
+        "stage[2].on_budget=\"continue\"",
+    ]);
     assert!(err.contains("; stage 2, target 0.1 kPa: σ "), "the isotropic stage: {err}");
     assert!(err.contains("; stage 3, target 1000 kPa: σ "), "the last oedometer target: {err}");
     assert!(err.contains("trajectory.gsd, trajectory.pvd"), "the default's trajectories are named: {err}");
