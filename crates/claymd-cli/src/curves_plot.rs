@@ -71,6 +71,9 @@ struct Panel<'a> {
     y_label: &'a str,
     y: fn(&CurveRow) -> f64,
     marks: bool,
+    /// the least height of the y axis, so that scatter far below what the quantity can
+    /// resolve does not fill the panel as if it were a trend
+    min_span: f64,
 }
 
 /// An axis range (low, high).
@@ -98,7 +101,12 @@ fn ranges<'a>(p: &Panel<'_>, runs: impl IntoIterator<Item = &'a RunCurve>) -> Re
     let (d0, d1) = ((x0.log10() + slack).floor(), (x1.log10() - slack).ceil());
     let (x0, x1) = ((10f64.powf(d0)).min(x0), 10f64.powf(d1.max(d0 + 1.0)).max(x1));
     let pad = 0.08 * (y1 - y0).max(1e-3);
-    Ok(((x0, x1), (y0 - pad, y1 + pad)))
+    let (mut lo, mut hi) = (y0 - pad, y1 + pad);
+    if hi - lo < p.min_span {
+        let mid = 0.5 * (lo + hi);
+        (lo, hi) = (mid - 0.5 * p.min_span, mid + 0.5 * p.min_span);
+    }
+    Ok(((x0, x1), (lo, hi)))
 }
 
 /// Draw one chart of `runs` into `area`, over the given axis ranges.
@@ -262,14 +270,17 @@ fn short_number(x: f64) -> String {
 /// The figures, in the order of [`FIGURES`].
 fn panels() -> [Panel<'static>; 4] {
     [
-        Panel { title: "Compression curve", y_label: "void ratio e", y: |c| c.e, marks: false },
-        Panel { title: "Coefficient of earth pressure at rest", y_label: "K0 = σ'h / σ'v", y: |c| c.k0, marks: false },
-        Panel { title: "Fabric", y_label: "fabric tensor Φzz", y: |c| c.phi_zz, marks: false },
+        // e over at least 0.05, K0 over 0.2, Φzz over 0.05 (it lies in [0, 1], 1/3 isotropic)
+        Panel { title: "Compression curve", y_label: "void ratio e", y: |c| c.e, marks: false, min_span: 0.05 },
+        Panel { title: "Coefficient of earth pressure at rest", y_label: "K0 = σ'h / σ'v", y: |c| c.k0, marks: false, min_span: 0.2 },
+        Panel { title: "Fabric", y_label: "fabric tensor Φzz", y: |c| c.phi_zz, marks: false, min_span: 0.05 },
         Panel {
             title: "Unload–reload (A: start of unloading, B: end of unloading, C: end of reloading)",
             y_label: "void ratio e",
             y: |c| c.e,
             marks: true,
+            // the loop's own scale: its swelling may be 1e-3 in e
+            min_span: 0.0,
         },
     ]
 }
@@ -440,6 +451,30 @@ pub fn run(args: PlotArgs) -> Result<ExitCode, claymd::Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_flat_quantity_is_drawn_on_an_axis_of_its_least_height() {
+        let run = |ys: &[f64]| RunCurve {
+            label: "r".into(),
+            rows: ys
+                .iter()
+                .zip([10.0, 100.0, 1000.0])
+                .map(|(&y, s)| CurveRow { sigma_v: s, phi_zz: y, e: y, ..CurveRow::default() })
+                .collect(),
+            color: None,
+            context: String::new(),
+        };
+        let [_, _, fabric, lp] = panels();
+        // Φzz scattered over 0.236–0.242 is drawn over 0.05, centred on it
+        let (_, (lo, hi)) = ranges(&fabric, [&run(&[0.236, 0.242, 0.239])]).unwrap();
+        assert!((hi - lo - 0.05).abs() < 1e-12 && (0.5 * (lo + hi) - 0.239).abs() < 1e-12, "{lo} … {hi}");
+        // a quantity that moves more keeps its padded range
+        let (_, (lo, hi)) = ranges(&fabric, [&run(&[0.2, 0.4, 0.3])]).unwrap();
+        assert!(lo < 0.2 && hi > 0.4 && hi - lo < 0.25, "{lo} … {hi}");
+        // the unload–reload panel zooms to the loop
+        let (_, (lo, hi)) = ranges(&lp, [&run(&[0.8400, 0.8410, 0.8405])]).unwrap();
+        assert!(hi - lo < 0.002, "{lo} … {hi}");
+    }
 
     #[test]
     fn legends_name_the_parameters_as_physicists_write_them() {
